@@ -1,0 +1,1 @@
+# app: see the files beside this one.

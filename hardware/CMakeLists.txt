@@ -1,0 +1,1 @@
+# hardware: see the files beside this one.

@@ -1,0 +1,64 @@
+// A robot profile (robots/<robot>/profile.yaml): which joints drive, the drive train and the
+// firmware's parameters, all in SI. Loading validates every key; errors name the key path.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace tracklab {
+
+// DC motor + gearbox of one wheel (both wheels share it).
+struct MotorParams {
+  double battery_voltage = 12.0;  // V, nominal pack voltage
+  double resistance = 0;          // ohm, armature
+  double torque_constant = 0;     // N m / A (= back-EMF constant in V s / rad)
+  double gear_ratio = 0;          // motor turns per wheel turn
+  double gear_efficiency = 1;     // 0..1
+  double current_limit = 0;       // A, the drive's limit
+  double rotor_inertia = 0;       // kg m^2 at the motor shaft (reflected through gear_ratio^2)
+  double viscous_friction = 0;    // N m s / rad at the wheel
+};
+
+// The microcontroller: velocity loops, profiles, timing, odometry, safety.
+struct FirmwareParams {
+  // What the firmware believes of the geometry (may differ from the URDF: systematic odometry error).
+  double wheel_radius_left = 0, wheel_radius_right = 0;  // m
+  double wheel_separation = 0;                            // m
+  double encoder_ticks_per_rev = 0;  // ticks per wheel revolution (encoder lines x 4 x gearing)
+
+  double servo_rate = 0;             // Hz, per-wheel PID rate
+  double kp = 0, ki = 0, kd = 0;     // PID on wheel rim speed: duty per m/s, per m, per m/s^2
+  double max_duty = 1.0;             // PWM limit, 0..1
+
+  double trans_accel = 0, trans_decel = 0;  // m/s^2, profile limits
+  double rot_accel = 0, rot_decel = 0;      // rad/s^2
+  double trans_vel_max = 0;                 // m/s, settable maximum (SETV)
+  double rot_vel_max = 0;                   // rad/s, settable maximum (SETRV)
+  double trans_vel_top = 0;                 // m/s, absolute maximum
+  double rot_vel_top = 0;                   // rad/s, absolute maximum
+
+  double trans_latency = 0;  // s, command arrival to the profile generator, linear channel
+  double rot_latency = 0;    // s, same for the rotational channel
+  double report_period = 0.1;  // s, motor report cycle
+  double watchdog_timeout = 2.0;  // s, no command for this long halts motion
+
+  double stall_duty = 1.0;     // duty magnitude counted as pushing hard (StallVal)
+  double stall_time = 0.5;     // s at stall_duty with the wheel not turning -> stall flag
+};
+
+struct RobotProfile {
+  std::filesystem::path file;    // where it was loaded from
+  std::filesystem::path urdf;    // resolved against the profile's folder
+  std::string left_wheel_joint, right_wheel_joint;
+  MotorParams motor;
+  FirmwareParams firmware;
+  // The robot's reduced-order models, as the controllers read them (identified defaults).
+  struct Fopdt {
+    double k = 1, tau = 0, t0 = 0;  // 1, s, s
+  } linear, angular;
+};
+
+// Throws std::runtime_error "FILE: KEY.PATH: what was expected" on any bad input.
+RobotProfile load_profile(const std::filesystem::path& file);
+
+}  // namespace tracklab
