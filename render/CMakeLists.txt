@@ -1,1 +1,16 @@
-# render: see the files beside this one.
+# Offscreen rendering (OSMesa), MP4 recording (FFmpeg's libraries) and the paper's figures
+# (PLplot). Knows nothing of the simulator: the app maps a run into render::Scene.
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libswscale libavutil)
+pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
+pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
+pkg_check_modules(LIBPNG REQUIRED IMPORTED_TARGET libpng)
+
+file(GLOB TRACKLAB_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(tracklab_render STATIC ${TRACKLAB_RENDER_SOURCES})
+target_include_directories(tracklab_render PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(tracklab_render
+  PUBLIC Eigen3::Eigen
+  PRIVATE PkgConfig::OSMESA PkgConfig::FFMPEG PkgConfig::FREETYPE PkgConfig::PLPLOT
+          PkgConfig::ASSIMP PkgConfig::LIBPNG yaml-cpp Threads::Threads)

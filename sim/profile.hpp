@@ -21,14 +21,15 @@ struct MotorParams {
 
 // The microcontroller: velocity loops, profiles, timing, odometry, safety.
 struct FirmwareParams {
-  // What the firmware believes of the geometry (may differ from the URDF: systematic odometry error).
+  // What the firmware believes of the geometry (may differ from the URDF: systematic odometry
+  // error).
   double wheel_radius_left = 0, wheel_radius_right = 0;  // m
-  double wheel_separation = 0;                            // m
+  double wheel_separation = 0;                           // m
   double encoder_ticks_per_rev = 0;  // ticks per wheel revolution (encoder lines x 4 x gearing)
 
-  double servo_rate = 0;             // Hz, per-wheel PID rate
-  double kp = 0, ki = 0, kd = 0;     // PID on wheel rim speed: duty per m/s, per m, per m/s^2
-  double max_duty = 1.0;             // PWM limit, 0..1
+  double servo_rate = 0;          // Hz, per-wheel PID rate
+  double kp = 0, ki = 0, kd = 0;  // PID on wheel rim speed: duty per m/s, per m, per m/s^2
+  double max_duty = 1.0;          // PWM limit, 0..1
 
   double trans_accel = 0, trans_decel = 0;  // m/s^2, profile limits
   double rot_accel = 0, rot_decel = 0;      // rad/s^2
@@ -37,18 +38,21 @@ struct FirmwareParams {
   double trans_vel_top = 0;                 // m/s, absolute maximum
   double rot_vel_top = 0;                   // rad/s, absolute maximum
 
-  double trans_latency = 0;  // s, command arrival to the profile generator, linear channel
-  double rot_latency = 0;    // s, same for the rotational channel
-  double report_period = 0.1;  // s, motor report cycle
+  double trans_latency = 0;       // s, command arrival to the profile generator, linear channel
+  double rot_latency = 0;         // s, same for the rotational channel
+  double report_period = 0.1;     // s, motor report cycle
   double watchdog_timeout = 2.0;  // s, no command for this long halts motion
 
-  double stall_duty = 1.0;     // duty magnitude counted as pushing hard (StallVal)
-  double stall_time = 0.5;     // s at stall_duty with the wheel not turning -> stall flag
+  double stall_duty = 1.0;    // duty magnitude counted as pushing hard (StallVal)
+  double stall_time = 0.5;    // s at stall_duty with the wheel not turning -> stall flag
+  double stall_speed = 0.01;  // m/s, rim speed below which a pushed wheel counts as not turning
+
+  double battery_voltage = 12.0;  // V reported until Firmware::set_battery (loader: motor's)
 };
 
 struct RobotProfile {
-  std::filesystem::path file;    // where it was loaded from
-  std::filesystem::path urdf;    // resolved against the profile's folder
+  std::filesystem::path file;  // where it was loaded from
+  std::filesystem::path urdf;  // resolved against the profile's folder
   std::string left_wheel_joint, right_wheel_joint;
   MotorParams motor;
   FirmwareParams firmware;
@@ -58,7 +62,11 @@ struct RobotProfile {
   } linear, angular;
 };
 
-// Throws std::runtime_error "FILE: KEY.PATH: what was expected" on any bad input.
+// Throws std::runtime_error "FILE:LINE:COL: KEY.PATH: what was expected" on any bad input
+// (unknown or missing key, wrong type, NaN/inf, out of range, missing file, malformed YAML).
 RobotProfile load_profile(const std::filesystem::path& file);
+
+// Checks ranges and consistency of firmware parameters built in code; throws "WHERE: KEY: ...".
+void validate(const FirmwareParams& params, const std::string& where);
 
 }  // namespace tracklab

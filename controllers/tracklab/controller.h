@@ -15,7 +15,7 @@ extern "C" {
 #endif
 
 /* Bumped on any change to the structs or the function table below; the host refuses a mismatch. */
-#define TRACKLAB_CONTROLLER_ABI_VERSION 1u
+#define TRACKLAB_CONTROLLER_ABI_VERSION 2u
 
 /* The one symbol a plugin exports: returns its static description (never NULL). */
 #define TRACKLAB_CONTROLLER_ENTRY "tracklab_controller_plugin"
@@ -23,14 +23,19 @@ extern "C" {
 /* Reference samples handed to compute(): index k is the reference at t + k*T. */
 #define TRACKLAB_REF_HORIZON 4
 
+/* tl_param_info.flags: an open end of the range, for gains the equations keep strictly inside. */
+#define TL_PARAM_MIN_OPEN 1u /* min itself is rejected */
+#define TL_PARAM_MAX_OPEN 2u /* max itself is rejected */
+
 /* One parameter a controller declares. Values are doubles; a choice is the index into `choices`. */
 typedef struct tl_param_info {
   const char* name;     /* key under `controller.` in a scenario, e.g. "k_x" */
   double default_value; /* used when the scenario does not set it */
-  double min, max;      /* inclusive range; the host rejects values outside it */
+  double min, max;      /* range, inclusive unless flags open an end; ignored for a choice */
   const char* unit;     /* "1", "s", "m/s", ... */
   const char* help;     /* one line */
   const char* choices;  /* NULL for a number; "zn|simc" for a choice whose value is the index */
+  uint32_t flags;       /* TL_PARAM_* bits */
 } tl_param_info;
 
 /* Everything configure() may depend on. */
@@ -57,7 +62,8 @@ typedef struct tl_controller_output {
 } tl_controller_output;
 
 /* A plugin's description and function table. Functions returning int return 0 on success, else
- * write a NUL-terminated message into err (at most err_len bytes) and return non-zero. */
+ * write a NUL-terminated message into err (at most err_len bytes) and return non-zero. The host
+ * zeroes *out before each compute() and rejects NaN or infinity in it. */
 typedef struct tl_controller_plugin {
   uint32_t abi_version; /* TRACKLAB_CONTROLLER_ABI_VERSION at the plugin's build */
   const char* name;     /* e.g. "lacr"; the file is libtracklab_<name>.so by convention */
@@ -74,6 +80,16 @@ typedef struct tl_controller_plugin {
 } tl_controller_plugin;
 
 typedef const tl_controller_plugin* (*tl_controller_entry_fn)(void);
+
+/* Marks the entry point exported even when a plugin builds with -fvisibility=hidden. */
+#if defined(_WIN32)
+#define TL_CONTROLLER_EXPORT __declspec(dllexport)
+#else
+#define TL_CONTROLLER_EXPORT __attribute__((visibility("default")))
+#endif
+
+/* The entry point a plugin defines (named by TRACKLAB_CONTROLLER_ENTRY). */
+TL_CONTROLLER_EXPORT const tl_controller_plugin* tracklab_controller_plugin(void);
 
 #ifdef __cplusplus
 }

@@ -1,0 +1,94 @@
+// tracklab run: one scenario, one controller, on the simulated robot or a real one.
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+
+#include "app/commands.hpp"
+#include "app/recording.hpp"
+#include "app/run_session.hpp"
+
+namespace tracklab::app {
+
+namespace {
+
+struct RunArgs {
+  std::string config, controller, trajectory, backend, out = "runs/latest", models;
+  double duration = 0;
+  std::vector<std::string> set;
+  BackendOptions backend_options;
+  RecordingOptions recording;
+};
+
+// Command-line flags are overrides like --set, applied before the explicit --set ones.
+std::vector<std::string> overrides(const RunArgs& a) {
+  std::vector<std::string> o;
+  if (!a.controller.empty()) o.push_back("controller.name=" + a.controller);
+  if (!a.trajectory.empty()) o.push_back("trajectory.name=" + a.trajectory);
+  if (a.duration > 0) o.push_back("duration=" + std::to_string(a.duration));
+  if (!a.backend.empty()) o.push_back("backend=" + a.backend);
+  o.insert(o.end(), a.set.begin(), a.set.end());
+  return o;
+}
+
+int run_command(const RunArgs& a) {
+  const Scenario scenario = load_scenario(a.config, overrides(a));
+  std::optional<std::filesystem::path> models;
+  if (!a.models.empty()) models = a.models;
+  PreparedRun run = prepare_run(scenario, models, a.backend_options);
+  // Everything that can be rejected is checked before the robot moves.
+  prepare_output_dir(a.out);
+  Recording recording(a.recording, {&run});
+  install_interrupt_handlers();
+  const RunOutcome outcome = execute_runs({&run}, {a.out}, &recording).front();
+  recording.finish();
+  recording.plot({a.out}, {});
+  const Metrics& m = outcome.metrics;
+  const ErrorIndices& e = m.truth ? *m.truth : m.odometry;
+  std::printf("%s on %s: %zu periods, ISE%s e_x %.4g m^2, e_y %.4g m^2, e_v %.4g m^2/s^2, "
+              "e_w %.4g rad^2/s^2\n",
+              run.scenario.controller.name.c_str(), run.scenario.trajectory.name.c_str(), m.samples,
+              m.truth ? " (truth)" : " (odometry)", e.ise.e_x, e.ise.e_y, e.ise.e_v, e.ise.e_w);
+  std::printf("outputs: %s/{log.csv,metrics.json,run.yaml}\n", a.out.c_str());
+  for (const auto& f : recording.files()) std::printf("recorded: %s\n", f.c_str());
+  if (outcome.status == RunStatus::interrupted) {
+    std::fprintf(stderr, "tracklab: run interrupted at t = %.1f s; the robot was stopped\n",
+                 outcome.rows.empty() ? 0.0 : outcome.rows.back().t);
+    return 130;
+  }
+  if (outcome.status == RunStatus::failed)
+    throw std::runtime_error(outcome.error + " (the robot was stopped; the log up to this point "
+                             "is in " + a.out + ")");
+  return 0;
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  auto a = std::make_shared<RunArgs>();
+  CLI::App* cmd = app.add_subcommand("run", "Run one controller on a scenario and log it");
+  cmd->add_option("--config", a->config, "Scenario YAML (worlds/*.yaml, or a run's run.yaml)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--controller", a->controller, "Controller plugin name or path");
+  cmd->add_option("--trajectory", a->trajectory,
+                  "square | circle | lemniscate | figure-eight | line | csv:FILE");
+  cmd->add_option("--duration", a->duration, "Seconds to run (default: one lap)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--out", a->out, "Output folder for log.csv, metrics.json, run.yaml")
+      ->capture_default_str();
+  cmd->add_option("--set", a->set, "Override a scenario key: a.b=value (repeatable)");
+  cmd->add_option("--models", a->models, "FOPDT models YAML written by `tracklab identify`")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--backend", a->backend, "sim | arcos");
+  cmd->add_option("--serial", a->backend_options.serial, "arcos: serial device, e.g. /dev/ttyUSB0");
+  cmd->add_option("--connect", a->backend_options.connect, "arcos: HOST:PORT (default localhost:8101)");
+  cmd->add_flag("--dry-run", a->backend_options.dry_run,
+                "arcos: print the packets that would be sent, send nothing");
+  add_recording_options(*cmd, a->recording);
+  cmd->callback([a] {
+    const int rc = run_command(*a);
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+}  // namespace tracklab::app

@@ -1,0 +1,208 @@
+#include "app/run_session.hpp"
+
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+
+#include "app/backends.hpp"
+#include "app/recording.hpp"
+#include "sim/atomic_file.hpp"
+#include "sim/profile.hpp"
+
+namespace tracklab::app {
+
+namespace fs = std::filesystem;
+
+std::atomic<bool>& interrupted() {
+  static std::atomic<bool> flag{false};
+  return flag;
+}
+
+namespace {
+
+extern "C" void on_signal(int) { interrupted().store(true); }
+
+// The FOPDT models a controller may declare as parameters, from an identify YAML or the profile.
+void fill_models(Scenario& s, const Controller& controller,
+                 const std::optional<fs::path>& models_file) {
+  RobotProfile::Fopdt lin, ang;
+  if (models_file) {
+    YAML::Node root;
+    try {
+      root = YAML::LoadFile(models_file->string());
+    } catch (const YAML::Exception& e) {
+      throw std::runtime_error(models_file->string() + ": " + e.what());
+    }
+    auto read = [&](const char* channel, RobotProfile::Fopdt& m) {
+      const YAML::Node n = root[channel];
+      if (!n || !n.IsMap())
+        throw std::runtime_error(models_file->string() + ": " + channel +
+                                 ": expected a map {k, tau, t0}");
+      for (auto [key, dst] : {std::pair{"k", &m.k}, {"tau", &m.tau}, {"t0", &m.t0}}) {
+        try {
+          *dst = n[key].as<double>();
+        } catch (const YAML::Exception&) {
+          throw std::runtime_error(models_file->string() + ": " + channel + "." + key +
+                                   ": expected a number");
+        }
+      }
+    };
+    read("linear", lin);
+    read("angular", ang);
+  } else {
+    const RobotProfile profile = load_profile(s.robot.profile);
+    lin = profile.linear, ang = profile.angular;
+  }
+  const std::pair<const char*, double> values[] = {{"k_v", lin.k},  {"tau_v", lin.tau},
+                                                   {"t0_v", lin.t0}, {"k_w", ang.k},
+                                                   {"tau_w", ang.tau}, {"t0_w", ang.t0}};
+  for (const auto& [name, value] : values) {
+    bool declared = false;
+    for (const auto& p : controller.params()) declared |= p.name == name;
+    // An explicit controller.<name> in the scenario wins over the model file and the profile.
+    if (declared && (models_file || !s.controller.params.count(name))) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.17g", value);
+      s.controller.params[name] = buf;
+    }
+  }
+}
+
+}  // namespace
+
+void install_interrupt_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+PreparedRun prepare_run(const Scenario& scenario, const std::optional<fs::path>& models,
+                        const BackendOptions& backend_options) {
+  PreparedRun run;
+  run.scenario = scenario;
+  Scenario& s = run.scenario;
+  run.reference = make_trajectory(s.trajectory.name, s.trajectory.params);
+  run.controller = std::make_unique<Controller>(Controller::load(s.controller.name));
+  fill_models(s, *run.controller, models);
+
+  // The robot starts on the first reference point, facing along the reference, unless offset.
+  const Eigen::Vector2d p0 = run.reference->position(0);
+  const double th0 = run.reference->initial_heading();
+  const double c = std::cos(th0), sn = std::sin(th0);
+  const Pose2& off = s.initial_offset;
+  run.config.start_pose = {p0.x() + c * off.x - sn * off.y, p0.y() + sn * off.x + c * off.y,
+                           th0 + off.theta};
+  run.config.T = s.T;
+  run.config.duration = s.duration;
+  run.config.pose_source = s.pose_source;
+
+  run.backend = make_backend(s, run.config.start_pose, backend_options);
+  run.controller->configure(s.controller.params, s.T, run.backend->limits());
+  s.controller.params.clear();
+  for (const auto& [name, value] : run.controller->resolved_params())
+    s.controller.params[name] = value;
+  return run;
+}
+
+void prepare_output_dir(const fs::path& out_dir) {
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) throw std::runtime_error(out_dir.string() + ": cannot create the output folder: " + ec.message());
+  if (!fs::is_directory(out_dir)) throw std::runtime_error(out_dir.string() + ": not a folder");
+  if (::access(out_dir.c_str(), W_OK) != 0)
+    throw std::runtime_error(out_dir.string() + ": the output folder is not writable");
+}
+
+void write_run_outputs(const fs::path& out_dir, const PreparedRun& run, const RunOutcome& outcome) {
+  AtomicFile log(out_dir / "log.csv");
+  log.write(log_csv_header());
+  log.write("\n");
+  for (const LogRow& row : outcome.rows) {
+    log.write(format_log_row(row));
+    log.write("\n");
+  }
+  log.commit();
+  write_file_atomically(out_dir / "metrics.json", metrics_to_json(outcome.metrics));
+  write_file_atomically(out_dir / "run.yaml", to_yaml(run.scenario));
+}
+
+std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
+                                     const std::vector<fs::path>& out_dirs, Recording* recording) {
+  for (const fs::path& dir : out_dirs)
+    if (!dir.empty()) prepare_output_dir(dir);
+  std::vector<std::unique_ptr<TrackingRun>> loops;
+  std::string label;
+  for (PreparedRun* r : runs) {
+    loops.push_back(std::make_unique<TrackingRun>(*r->backend, *r->controller, *r->reference,
+                                                  r->config));
+    label += (label.empty() ? "" : ",") + r->scenario.controller.name;
+  }
+  std::vector<RunOutcome> outcomes(runs.size());
+  const bool shared_advance = recording && recording->captures();
+  {
+    Progress progress(label, runs.empty() ? 0 : runs.front()->config.duration);
+    auto running = [&] {
+      for (const auto& l : loops)
+        if (!l->done()) return true;
+      return false;
+    };
+    while (running()) {
+      if (interrupted().load()) {
+        for (auto& l : loops) l->interrupt();
+        break;
+      }
+      for (std::size_t i = 0; i < loops.size(); ++i) {
+        if (loops[i]->done()) continue;
+        if (auto row = loops[i]->step()) {
+          outcomes[i].rows.push_back(*row);
+          if (recording) recording->on_row(i, *row);
+          progress.update(row->t);
+        }
+      }
+      if (!shared_advance) {
+        for (auto& l : loops) l->advance();
+        continue;
+      }
+      try {
+        recording->advance(runs.front()->config.T);
+      } catch (const std::exception& e) {
+        for (auto& l : loops)
+          if (!l->done()) l->fail(e.what());
+      }
+    }
+  }
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    outcomes[i].status = loops[i]->status();
+    outcomes[i].error = loops[i]->error();
+    outcomes[i].metrics = loops[i]->metrics();
+    if (i < out_dirs.size() && !out_dirs[i].empty())
+      write_run_outputs(out_dirs[i], *runs[i], outcomes[i]);
+  }
+  return outcomes;
+}
+
+Progress::Progress(std::string label, double total)
+    : label_(std::move(label)), total_(total), tty_(::isatty(STDERR_FILENO) == 1) {}
+
+Progress::~Progress() {
+  if (tty_ && last_ >= 0) std::fputs("\n", stderr);
+}
+
+void Progress::update(double done) {
+  if (!tty_ || !(total_ > 0)) return;
+  const int width = 30;
+  const int filled = static_cast<int>(width * std::min(1.0, done / total_));
+  if (filled == last_) return;
+  last_ = filled;
+  std::fprintf(stderr, "\r%-16s [%-*s] %6.1f / %.1f s", label_.c_str(), width,
+               std::string(filled, '#').c_str(), done, total_);
+  std::fflush(stderr);
+}
+
+}  // namespace tracklab::app

@@ -1,0 +1,85 @@
+// What `run`, `compare` and `reproduce` share: a scenario turned into a backend, a controller and
+// a reference; the run carried out with Ctrl-C handling and a progress bar; its outputs written
+// (log.csv, metrics.json, run.yaml) so that none looks complete unless the run was.
+#pragma once
+
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sim/backend.hpp"
+#include "sim/controller_plugin.hpp"
+#include "sim/scenario.hpp"
+#include "sim/tracking_run.hpp"
+#include "sim/trajectory.hpp"
+
+namespace tracklab::app {
+
+// Set by SIGINT / SIGTERM once install_interrupt_handlers() ran; loops poll it.
+std::atomic<bool>& interrupted();
+void install_interrupt_handlers();
+
+// Options of the backend that the scenario file does not carry (hardware addresses).
+struct BackendOptions {
+  std::string serial;   // --serial DEVICE
+  std::string connect;  // --connect HOST:PORT
+  bool dry_run = false;
+};
+
+// A scenario made ready to run: every object the loop needs, configured.
+struct PreparedRun {
+  Scenario scenario;  // with the controller's parameters fully resolved
+  std::unique_ptr<Backend> backend;
+  std::unique_ptr<Controller> controller;
+  std::unique_ptr<Trajectory> reference;
+  RunConfig config;
+};
+
+// Loads the plugin, fills the FOPDT model parameters from `models` (a `tracklab identify` YAML)
+// or else the robot profile, configures the controller and builds the backend.
+PreparedRun prepare_run(const Scenario& scenario, const std::optional<std::filesystem::path>& models,
+                        const BackendOptions& backend_options = {});
+
+struct RunOutcome {
+  RunStatus status = RunStatus::running;
+  std::string error;
+  Metrics metrics;
+  std::vector<LogRow> rows;
+};
+
+class Recording;
+
+// Runs side by side, one control period each in turn, to the end, to Ctrl-C or to a failure
+// (a failed run stops its robot; the others go on). With `recording`, the periods pass through
+// it so every robot appears in the same frames. Writes each run's log.csv, metrics.json and
+// run.yaml into out_dirs[i] (none where it is empty).
+std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
+                                     const std::vector<std::filesystem::path>& out_dirs,
+                                     Recording* recording = nullptr);
+
+// Writes a finished (or stopped) run's three files atomically into out_dir.
+void write_run_outputs(const std::filesystem::path& out_dir, const PreparedRun& run,
+                       const RunOutcome& outcome);
+
+// Creates out_dir (and parents) and checks it is writable; throws naming it otherwise.
+void prepare_output_dir(const std::filesystem::path& out_dir);
+
+// A one-line progress bar on stderr when it is a terminal; silent otherwise.
+class Progress {
+ public:
+  Progress(std::string label, double total);
+  ~Progress();
+  void update(double done);
+
+ private:
+  std::string label_;
+  double total_;
+  bool tty_;
+  int last_ = -1;
+};
+
+}  // namespace tracklab::app

@@ -1,0 +1,115 @@
+// `lacr`: LACr on the reduced-order FOPDT model (controllers.md section 3), the paper's proposal:
+// the kinematic layer's speed references go through two more Euler inversions of each speed
+// channel's second-order (Pade-like lag) model.
+#include "controllers/builtin/kinematic_layer.hpp"
+#include "controllers/builtin/plugin_glue.hpp"
+
+namespace tracklab::builtin {
+namespace {
+
+enum Param {
+  kX, kY, kTheta, kEstimate, k1, k2, k3, k4, kRefEstimate,
+  kKv, kTauV, kT0V, kKw, kTauW, kT0W, kCount
+};
+
+constexpr tl_param_info kParams[kCount] = {
+    unit_gain("k_x", 0.8, "fraction of the x position error kept after one period"),
+    unit_gain("k_y", 0.8, "fraction of the y position error kept after one period"),
+    unit_gain("k_theta", 0.5, "fraction of the heading error kept after one period"),
+    theta_ez_estimate_param(),
+    unit_gain("k1", 0.8, "fraction of the linear speed error e1 kept after one period"),
+    unit_gain("k2", 0.8, "fraction of the linear acceleration error e2 kept after one period"),
+    unit_gain("k3", 0.8, "fraction of the angular speed error e3 kept after one period"),
+    unit_gain("k4", 0.8, "fraction of the angular acceleration error e4 kept after one period"),
+    {"ref_estimate", 0, 0, 2, "1",
+     "estimate of x1ez..x4ez(n+1): paper eq. 16 (hold), 17 (linear) or 18 (quadratic)",
+     "16|17|18", 0},
+    model_param("k_v", 1.0, "1", "linear channel FOPDT gain"),
+    model_param("tau_v", 0.5, "s", "linear channel FOPDT time constant"),
+    model_param("t0_v", 0.22, "s", "linear channel FOPDT dead time"),
+    model_param("k_w", 1.0, "1", "angular channel FOPDT gain"),
+    model_param("tau_w", 0.15, "s", "angular channel FOPDT time constant"),
+    model_param("t0_w", 0.32, "s", "angular channel FOPDT dead time"),
+};
+
+// One speed channel: x1ez -> (x1, x2) -> command, eqs. 35-40 of the paper as corrected.
+class Channel {
+ public:
+  void configure(double k_a, double k_b, double gain, double k_speed, double k_accel) {
+    k_a_ = k_a, k_b_ = k_b, gain_ = gain, k_speed_ = k_speed, k_accel_ = k_accel;
+  }
+  void reset() {
+    first_ = true;
+    speed_ref_.reset();
+    accel_ref_.reset();
+  }
+  // speed_ez: the kinematic layer's reference; speed: the measured speed. Unsaturated command.
+  double step(double speed_ez, double speed, double T, Estimate estimate) {
+    const double accel = first_ ? 0.0 : (speed - last_speed_) / T;  // backward difference
+    first_ = false;
+    last_speed_ = speed;
+    const double e_speed = speed_ez - speed;
+    const double speed_ez_next = speed_ref_.push(speed_ez, estimate);
+    const double accel_ez = (speed_ez_next - k_speed_ * e_speed - speed) / T;
+    const double e_accel = accel_ez - accel;
+    const double accel_ez_next = accel_ref_.push(accel_ez, estimate);
+    return ((accel_ez_next - k_accel_ * e_accel - accel) / T + k_a_ * accel + k_b_ * speed) /
+           (gain_ * k_b_);
+  }
+
+ private:
+  double k_a_ = 0, k_b_ = 0, gain_ = 1, k_speed_ = 0, k_accel_ = 0;
+  bool first_ = true;
+  double last_speed_ = 0;
+  Predictor speed_ref_, accel_ref_;
+};
+
+class Lacr {
+ public:
+  void configure(const tl_controller_config& c) {
+    check_config(c);
+    const double* p = c.params;
+    layer_.configure({p[kX], p[kY], p[kTheta], to_estimate(p[kEstimate])}, c.T, c.v_max,
+                     c.w_max);
+    // e^(-t0 s) ~ 1/(t0 s + 1): K_A = (t0 + tau)/(t0 tau), K_B = 1/(t0 tau), eqs. 23-24.
+    linear_.configure((p[kT0V] + p[kTauV]) / (p[kT0V] * p[kTauV]), 1 / (p[kT0V] * p[kTauV]),
+                      p[kKv], p[k1], p[k2]);
+    angular_.configure((p[kT0W] + p[kTauW]) / (p[kT0W] * p[kTauW]), 1 / (p[kT0W] * p[kTauW]),
+                       p[kKw], p[k3], p[k4]);
+    ref_estimate_ = to_estimate(p[kRefEstimate]);
+    T_ = c.T, v_max_ = c.v_max, w_max_ = c.w_max;
+    reset();
+  }
+  void reset() {
+    layer_.reset();
+    linear_.reset();
+    angular_.reset();
+  }
+  void compute(const tl_controller_input& in, tl_controller_output& out) {
+    const KinematicRefs r = layer_.step(in);
+    out.v_ref = r.v_ez;
+    out.w_ref = r.w_ez;
+    out.v_cmd = saturate(linear_.step(r.v_ez, in.v, T_, ref_estimate_), v_max_);
+    out.w_cmd = saturate(angular_.step(r.w_ez, in.w, T_, ref_estimate_), w_max_);
+  }
+
+ private:
+  static Estimate to_estimate(double index) {
+    return static_cast<Estimate>(static_cast<int>(index));
+  }
+  KinematicLayer layer_;
+  Channel linear_, angular_;
+  Estimate ref_estimate_ = Estimate::eq16;
+  double T_ = 0.1, v_max_ = 0, w_max_ = 0;
+};
+
+}  // namespace
+}  // namespace tracklab::builtin
+
+extern "C" TL_CONTROLLER_EXPORT const tl_controller_plugin* tracklab_controller_plugin(void) {
+  using namespace tracklab::builtin;
+  static constexpr tl_controller_plugin plugin = PluginGlue<Lacr>::table(
+      "lacr", "LACr on the reduced-order FOPDT model of each speed channel (the paper's proposal)",
+      kCount, kParams);
+  return &plugin;
+}

@@ -1,0 +1,126 @@
+// `pi`: one discrete PI per speed channel making the measured speed follow the kinematic layer's
+// reference (controllers.md section 4), the paper's experimental baseline (Table 2).
+//
+// Gains: `rule` picks Ziegler-Nichols reaction curve (default) or SIMC on the FOPDT models; any of
+// kp_v, ti_v, kp_w, ti_w set above 0 overrides that one gain; `rule: explicit` takes all four as
+// given and requires each to be set.
+#include <algorithm>
+#include <string>
+
+#include "controllers/builtin/kinematic_layer.hpp"
+#include "controllers/builtin/plugin_glue.hpp"
+
+namespace tracklab::builtin {
+namespace {
+
+enum Param {
+  kX, kY, kTheta, kEstimate, kRule, kKpV, kTiV, kKpW, kTiW,
+  kKv, kTauV, kT0V, kKw, kTauW, kT0W, kCount
+};
+enum Rule { kZn = 0, kSimc = 1, kExplicit = 2 };
+
+constexpr tl_param_info explicit_gain(const char* name, const char* unit, const char* help) {
+  return {name, 0, 0, 1000, unit, help, nullptr, 0};
+}
+
+constexpr tl_param_info kParams[kCount] = {
+    unit_gain("k_x", 0.8, "fraction of the x position error kept after one period"),
+    unit_gain("k_y", 0.8, "fraction of the y position error kept after one period"),
+    unit_gain("k_theta", 0.5, "fraction of the heading error kept after one period"),
+    theta_ez_estimate_param(),
+    {"rule", 0, 0, 2, "1",
+     "PI tuning on the FOPDT models: zn (Ziegler-Nichols reaction curve), simc, or explicit",
+     "zn|simc|explicit", 0},
+    explicit_gain("kp_v", "1", "linear PI proportional gain; 0 = from rule, > 0 overrides it"),
+    explicit_gain("ti_v", "s", "linear PI integral time; 0 = from rule, > 0 overrides it"),
+    explicit_gain("kp_w", "1", "angular PI proportional gain; 0 = from rule, > 0 overrides it"),
+    explicit_gain("ti_w", "s", "angular PI integral time; 0 = from rule, > 0 overrides it"),
+    model_param("k_v", 1.0, "1", "linear channel FOPDT gain"),
+    model_param("tau_v", 0.5, "s", "linear channel FOPDT time constant"),
+    model_param("t0_v", 0.22, "s", "linear channel FOPDT dead time"),
+    model_param("k_w", 1.0, "1", "angular channel FOPDT gain"),
+    model_param("tau_w", 0.15, "s", "angular channel FOPDT time constant"),
+    model_param("t0_w", 0.32, "s", "angular channel FOPDT dead time"),
+};
+
+struct Gains {
+  double kp = 0, ti = 0;
+};
+
+// controllers.md section 4's table.
+Gains tune(int rule, double k, double tau, double t0) {
+  if (rule == kSimc) return {tau / (2 * k * t0), std::min(tau, 8 * t0)};  // tau_c = t0
+  return {0.9 * tau / (k * t0), 3.33 * t0};
+}
+
+// Incremental PI; clamping u and keeping the clamped value as u(n-1) is the anti-windup.
+class Pi {
+ public:
+  void configure(Gains g, double T, double limit) {
+    kp_ = g.kp, ki_ = g.kp * T / g.ti, limit_ = limit;
+    reset();
+  }
+  void reset() { u_ = e_ = 0; }
+  double step(double reference, double measured) {
+    const double e = reference - measured;
+    u_ = saturate(u_ + kp_ * (e - e_) + ki_ * e, limit_);
+    e_ = e;
+    return u_;
+  }
+
+ private:
+  double kp_ = 0, ki_ = 0, limit_ = 0, u_ = 0, e_ = 0;
+};
+
+class PiController {
+ public:
+  void configure(const tl_controller_config& c) {
+    check_config(c);
+    const double* p = c.params;
+    layer_.configure({p[kX], p[kY], p[kTheta],
+                      static_cast<Estimate>(static_cast<int>(p[kEstimate]))},
+                     c.T, c.v_max, c.w_max);
+    const int rule = static_cast<int>(p[kRule]);
+    if (rule == kExplicit) {
+      for (int i : {kKpV, kTiV, kKpW, kTiW})
+        if (!(p[i] > 0))
+          throw std::invalid_argument(std::string("rule: explicit needs ") + kParams[i].name +
+                                      " > 0");
+    }
+    Gains v = tune(rule, p[kKv], p[kTauV], p[kT0V]);
+    Gains w = tune(rule, p[kKw], p[kTauW], p[kT0W]);
+    if (p[kKpV] > 0) v.kp = p[kKpV];
+    if (p[kTiV] > 0) v.ti = p[kTiV];
+    if (p[kKpW] > 0) w.kp = p[kKpW];
+    if (p[kTiW] > 0) w.ti = p[kTiW];
+    linear_.configure(v, c.T, c.v_max);
+    angular_.configure(w, c.T, c.w_max);
+  }
+  void reset() {
+    layer_.reset();
+    linear_.reset();
+    angular_.reset();
+  }
+  void compute(const tl_controller_input& in, tl_controller_output& out) {
+    const KinematicRefs r = layer_.step(in);
+    out.v_ref = r.v_ez;
+    out.w_ref = r.w_ez;
+    out.v_cmd = linear_.step(r.v_ez, in.v);
+    out.w_cmd = angular_.step(r.w_ez, in.w);
+  }
+
+ private:
+  KinematicLayer layer_;
+  Pi linear_, angular_;
+};
+
+}  // namespace
+}  // namespace tracklab::builtin
+
+extern "C" TL_CONTROLLER_EXPORT const tl_controller_plugin* tracklab_controller_plugin(void) {
+  using namespace tracklab::builtin;
+  static constexpr tl_controller_plugin plugin = PluginGlue<PiController>::table(
+      "pi", "PI per speed channel on the kinematic layer's references, ZN/SIMC or explicit gains",
+      kCount, kParams);
+  return &plugin;
+}

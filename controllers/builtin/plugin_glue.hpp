@@ -1,0 +1,84 @@
+// Turns a C++ controller class into the C function table of tracklab/controller.h, so no
+// exception ever crosses the ABI. The built-ins use it; it is an ordinary client of the ABI.
+#pragma once
+
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <stdexcept>
+#include <string>
+
+#include "tracklab/controller.h"
+
+namespace tracklab::builtin {
+
+// A range of (0, 1): the gains the equations keep strictly inside.
+constexpr tl_param_info unit_gain(const char* name, double default_value, const char* help) {
+  return {name, default_value, 0, 1, "1", help, nullptr, TL_PARAM_MIN_OPEN | TL_PARAM_MAX_OPEN};
+}
+
+// Paper Remark 1's estimates of theta_ez(n+1), by equation number.
+constexpr tl_param_info theta_ez_estimate_param() {
+  return {"theta_ez_estimate", 0, 0, 2, "1",
+          "estimate of theta_ez(n+1): paper eq. 16 (hold), 17 (linear) or 18 (quadratic)",
+          "16|17|18", 0};
+}
+
+// One FOPDT model parameter; names and the paper's values (shared/docs/controllers.md section 3).
+constexpr tl_param_info model_param(const char* name, double default_value, const char* unit,
+                                    const char* help) {
+  return {name, default_value, 0, 100, unit, help, nullptr, TL_PARAM_MIN_OPEN};
+}
+
+// Rejects a configuration no controller can run with (the host checks parameters, not this).
+inline void check_config(const tl_controller_config& c) {
+  if (!(c.T > 0) || !std::isfinite(c.T))
+    throw std::invalid_argument("control period T must be positive, got " + std::to_string(c.T));
+  if (!(c.v_max > 0) || !std::isfinite(c.v_max))
+    throw std::invalid_argument("v_max must be positive, got " + std::to_string(c.v_max));
+  if (!(c.w_max > 0) || !std::isfinite(c.w_max))
+    throw std::invalid_argument("w_max must be positive, got " + std::to_string(c.w_max));
+}
+
+template <class C>
+struct PluginGlue {
+  static void* create() noexcept {
+    try {
+      return new C();
+    } catch (...) {
+      return nullptr;
+    }
+  }
+  static void destroy(void* self) noexcept { delete static_cast<C*>(self); }
+  static int configure(void* self, const tl_controller_config* config, char* err,
+                       size_t err_len) noexcept {
+    return guard(err, err_len, [&] { static_cast<C*>(self)->configure(*config); });
+  }
+  static void reset(void* self) noexcept { static_cast<C*>(self)->reset(); }
+  static int compute(void* self, const tl_controller_input* in, tl_controller_output* out,
+                     char* err, size_t err_len) noexcept {
+    return guard(err, err_len, [&] { static_cast<C*>(self)->compute(*in, *out); });
+  }
+
+  static constexpr tl_controller_plugin table(const char* name, const char* summary,
+                                              size_t n_params, const tl_param_info* params) {
+    return {TRACKLAB_CONTROLLER_ABI_VERSION, name, summary, n_params, params, create, destroy,
+            configure, reset, compute};
+  }
+
+ private:
+  template <class F>
+  static int guard(char* err, size_t err_len, F&& f) noexcept {
+    try {
+      f();
+      return 0;
+    } catch (const std::exception& e) {
+      if (err && err_len) std::snprintf(err, err_len, "%s", e.what());
+    } catch (...) {
+      if (err && err_len) std::snprintf(err, err_len, "unknown exception");
+    }
+    return 1;
+  }
+};
+
+}  // namespace tracklab::builtin

@@ -1,0 +1,495 @@
+#include "hardware/arcos/server.hpp"
+
+#include <poll.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <thread>
+
+#include "hardware/arcos/units.hpp"
+
+namespace tracklab::arcos {
+
+namespace {
+
+double wrap_pi(double a) { return std::remainder(a, 2 * std::numbers::pi); }
+
+constexpr double kHeadingGain = 2.0;        // 1/s: HEAD/DHEAD turn rate per rad of error
+constexpr double kHeadingUpdate = 0.02;     // s between heading-mode set-point updates
+constexpr std::size_t kReadChunk = 4096;    // bytes read per connection per poll
+
+}  // namespace
+
+Session::Session(ServedRobot& robot, Identity identity, bool offer_autobaud, LogFn log)
+    : robot_(robot),
+      caps_(robot.caps()),
+      identity_(std::move(identity)),
+      offer_autobaud_(offer_autobaud),
+      log_(std::move(log)),
+      v_max_(caps_.trans_vel_max),
+      w_max_(caps_.rot_vel_max),
+      ta_(caps_.trans_accel),
+      td_(caps_.trans_decel),
+      ra_(caps_.rot_accel),
+      rd_(caps_.rot_decel) {}
+
+int Session::take_baud_change() {
+  int b = baud_change_;
+  baud_change_ = -1;
+  return b;
+}
+
+void Session::receive(std::span<const std::uint8_t> bytes, double t,
+                      std::vector<std::uint8_t>& out) {
+  rx_.feed(bytes);
+  while (auto p = rx_.next()) {
+    dropped_at_last_packet_ = rx_.stats().dropped_bytes;
+    handle(*p, t, out);
+    if (closed() || !drop_reason_.empty()) return;
+  }
+}
+
+void Session::motion(double t) {
+  heading_mode_ = false;
+  last_host_command_ = t;
+  robot_.command({v_, w_});
+}
+
+ConfigPacket Session::config() const {
+  ConfigPacket c;
+  c.type = identity_.robot_class;
+  c.subtype = identity_.subclass;
+  c.name = identity_.name;
+  c.serial = "0";
+  c.rot_vel_top = static_cast<std::uint16_t>(units::speed_deg(caps_.rot_vel_top));
+  c.trans_vel_top = static_cast<std::uint16_t>(units::speed_mm(caps_.trans_vel_top));
+  c.rot_acc_top = static_cast<std::uint16_t>(units::speed_deg(std::max(ra_, rd_)));
+  c.trans_acc_top = static_cast<std::uint16_t>(units::speed_mm(std::max(ta_, td_)));
+  c.pwm_max = 1000;
+  c.sip_cycle = static_cast<std::uint8_t>(units::saturate(caps_.report_period * 1000, 1, 255));
+  c.host_baud = 0;  // 9600 until HOSTBAUD
+  c.watchdog = static_cast<std::uint16_t>(units::saturate(caps_.watchdog_timeout * 1000, 0, 65535));
+  c.rev_count = static_cast<std::uint16_t>(
+      units::saturate(caps_.ticks_per_m * std::numbers::pi * caps_.wheel_separation, 0, 65535));
+  c.rot_vel_max = static_cast<std::uint16_t>(units::speed_deg(w_max_));
+  c.trans_vel_max = static_cast<std::uint16_t>(units::speed_mm(v_max_));
+  c.rot_acc = static_cast<std::uint16_t>(units::speed_deg(ra_));
+  c.rot_decel = static_cast<std::uint16_t>(units::speed_deg(rd_));
+  c.trans_acc = static_cast<std::uint16_t>(units::speed_mm(ta_));
+  c.trans_decel = static_cast<std::uint16_t>(units::speed_mm(td_));
+  c.auto_baud = offer_autobaud_ ? 2 : 0;
+  c.ticks_mm = static_cast<std::uint16_t>(units::saturate(caps_.ticks_per_m / 1000, 0, 65535));
+  c.firmware_version = "tracklab-sim";
+  return c;
+}
+
+void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) {
+  auto append = [&](const std::vector<std::uint8_t>& b) { out.insert(out.end(), b.begin(), b.end()); };
+  const std::uint8_t id = p.id();
+  // The handshake: SYNC0, SYNC1, SYNC2 in order; anything out of sequence starts again.
+  if (state_ == State::kSync0 || state_ == State::kSync1 || state_ == State::kSync2) {
+    ++counters_.commands;
+    if (id == cmd::kSync0) {
+      append(command(cmd::kSync0));
+      state_ = State::kSync1;
+    } else if (id == cmd::kSync1 && state_ == State::kSync1) {
+      append(command(cmd::kSync1));
+      state_ = State::kSync2;
+    } else if (id == cmd::kSync2 && state_ == State::kSync2) {
+      append(encode(identity_));
+      state_ = State::kReady;
+    } else {
+      state_ = State::kSync0;
+    }
+    return;
+  }
+  if (state_ == State::kClosed) return;
+
+  Argument a = parse_argument(p);
+  auto need_int = [&]() {
+    if (a.kind == Argument::Kind::kInt) return true;
+    ++counters_.malformed;
+    if (log_) log_("dropped " + command_name(id) + ": expected an integer argument");
+    return false;
+  };
+  ++counters_.commands;
+  switch (id) {
+    case cmd::kPulse:
+      robot_.keepalive();
+      break;
+    case cmd::kOpen:
+      if (state_ != State::kOpen) {
+        state_ = State::kOpen;
+        next_report_ = t + caps_.report_period;
+      }
+      robot_.keepalive();
+      break;
+    case cmd::kClose:
+      robot_.command({0, 0});
+      robot_.enable(false);
+      state_ = State::kClosed;
+      break;
+    case cmd::kEnable:
+      if (!need_int()) break;
+      if (a.value != 0) estopped_ = false;
+      robot_.enable(a.value != 0);
+      robot_.keepalive();
+      break;
+    case cmd::kSetA:
+    case cmd::kSetRa: {
+      if (!need_int()) break;
+      bool rot = id == cmd::kSetRa;
+      double mag = rot ? units::deg_to_rad(std::abs(a.value)) : units::mm_to_m(std::abs(a.value));
+      if (mag <= 0) break;  // zero acceleration would freeze the profile: ignored
+      double& acc = rot ? ra_ : ta_;
+      double& dec = rot ? rd_ : td_;
+      (a.value > 0 ? acc : dec) = mag;
+      robot_.set_accelerations(ta_, td_, ra_, rd_);
+      robot_.keepalive();
+      break;
+    }
+    case cmd::kSetV:
+    case cmd::kSetRv:
+      if (!need_int()) break;
+      if (id == cmd::kSetV)
+        v_max_ = std::min(units::mm_to_m(std::abs(a.value)), caps_.trans_vel_top);
+      else
+        w_max_ = std::min(units::deg_to_rad(std::abs(a.value)), caps_.rot_vel_top);
+      robot_.set_max_speeds(v_max_, w_max_);
+      robot_.keepalive();
+      break;
+    case cmd::kSetO:
+      robot_.reset_odometry();
+      robot_.keepalive();
+      break;
+    case cmd::kVel:
+      if (!need_int()) break;
+      v_ = units::mm_to_m(a.value);
+      motion(t);
+      break;
+    case cmd::kRVel:
+    case cmd::kRotate:
+      if (!need_int()) break;
+      w_ = units::deg_to_rad(a.value);
+      motion(t);
+      break;
+    case cmd::kVel2: {
+      if (!need_int()) break;
+      auto [l, r] = split_vel2(a.value);
+      double vl = l * units::kVel2Unit, vr = r * units::kVel2Unit;
+      v_ = (vl + vr) / 2;
+      w_ = caps_.wheel_separation > 0 ? (vr - vl) / caps_.wheel_separation : 0;
+      motion(t);
+      break;
+    }
+    case cmd::kHead:
+    case cmd::kDHead: {
+      if (!need_int()) break;
+      double th = robot_.report().odom.theta;
+      heading_target_ = wrap_pi(units::deg_to_rad(a.value) + (id == cmd::kDHead ? th : 0.0));
+      heading_mode_ = true;
+      last_host_command_ = t;
+      last_heading_update_ = -1e9;
+      break;
+    }
+    case cmd::kStop:
+      v_ = w_ = 0;
+      motion(t);
+      break;
+    case cmd::kEStop:
+      v_ = w_ = 0;
+      heading_mode_ = false;
+      estopped_ = true;
+      robot_.estop();
+      break;
+    case cmd::kConfig:
+      append(encode(config()));
+      robot_.keepalive();
+      break;
+    case cmd::kEncoder:
+      if (!need_int()) break;
+      encoder_mode_ = a.value;
+      robot_.keepalive();
+      break;
+    case cmd::kSonar:
+      if (!need_int()) break;
+      sonar_flags_ = a.value ? 0x1E : 0;  // no sonar is modelled: the flag only, no readings
+      robot_.keepalive();
+      break;
+    case cmd::kHostBaud: {
+      if (!need_int()) break;
+      int rate = hostbaud_rate(a.value);
+      if (rate < 0) {
+        ++counters_.malformed;
+        if (log_) log_("dropped HOSTBAUD " + std::to_string(a.value) + ": unknown rate code");
+        break;
+      }
+      if (offer_autobaud_) baud_change_ = rate;
+      robot_.keepalive();
+      break;
+    }
+    case cmd::kSetRvDir:
+    case cmd::kBatteryInfo:
+      robot_.keepalive();  // accepted, nothing to model
+      break;
+    default:
+      --counters_.commands;
+      ++counters_.unknown;
+      if (log_) log_("ignored unknown command " + std::to_string(id));
+      break;
+  }
+}
+
+void Session::tick(double t, std::vector<std::uint8_t>& out) {
+  if (heading_mode_) {
+    if (t - last_host_command_ >= caps_.watchdog_timeout) {
+      heading_mode_ = false;  // the watchdog: no host command for too long
+      v_ = w_ = 0;
+      robot_.command({0, 0});
+    } else if (t - last_heading_update_ >= kHeadingUpdate) {
+      double err = wrap_pi(heading_target_ - robot_.report().odom.theta);
+      w_ = std::clamp(kHeadingGain * err, -w_max_, w_max_);
+      robot_.command({v_, w_});
+      last_heading_update_ = t;
+    }
+  }
+  if (state_ == State::kOpen && t + 1e-9 >= next_report_) {
+    send_report(t, out);
+    next_report_ += caps_.report_period;
+    if (next_report_ <= t) next_report_ = t + caps_.report_period;  // after a stall, no burst
+  }
+}
+
+void Session::send_report(double /*t*/, std::vector<std::uint8_t>& out) {
+  RobotReport r = robot_.report();
+  MotorReport m;
+  m.x = units::pos_to_wire(r.odom.x);
+  m.y = units::pos_to_wire(r.odom.y);
+  m.th = units::angle_to_wire(r.odom.theta);
+  m.vel_left = units::wheel_to_wire(r.v_left);
+  m.vel_right = units::wheel_to_wire(r.v_right);
+  m.moving = m.vel_left != 0 || m.vel_right != 0;
+  m.battery = units::battery_to_wire(r.battery);
+  m.stall_bumpers = (r.stall_left ? kStallLeft : 0) | (r.stall_right ? kStallRight : 0);
+  m.control = heading_mode_ ? units::angle_to_wire(heading_target_) : m.th;
+  m.flags = static_cast<std::uint16_t>((r.motors_enabled ? kFlagMotorsEnabled : 0) |
+                                       sonar_flags_ | (estopped_ ? kFlagEStop : 0));
+  m.extras.count = SipExtras::kAll;
+  m.extras.battery_x10 = units::battery_x10_to_wire(r.battery);
+  m.extras.rotvel = units::rotvel_to_wire(r.twist.w);
+  auto b = encode(m);
+  out.insert(out.end(), b.begin(), b.end());
+  ++counters_.reports;
+  if (encoder_mode_ != 0) {
+    auto clamp32 = [](std::int64_t v) {
+      return static_cast<std::int32_t>(std::clamp<std::int64_t>(v, INT32_MIN, INT32_MAX));
+    };
+    auto e = encode(EncoderPacket{clamp32(robot_.encoder_left()), clamp32(robot_.encoder_right())});
+    out.insert(out.end(), e.begin(), e.end());
+    if (encoder_mode_ == 1) encoder_mode_ = 0;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+struct Server::Slot {
+  std::size_t index = 0;
+  ServedRobot* robot = nullptr;
+  std::unique_ptr<TcpListener> listener;
+  std::unique_ptr<Transport> conn;
+  std::unique_ptr<Session> session;
+  bool serial = false;
+  std::vector<std::uint8_t> out;
+  RobotStatus status;
+  std::string name() const {
+    return "robot " + std::to_string(index) +
+           (serial ? " (serial)" : " (port " + std::to_string(status.port) + ")");
+  }
+};
+
+Server::Server(ServedWorld& world, ServerOptions options) : world_(world), opt_(std::move(options)) {
+  if (!opt_.log) opt_.log = [](const std::string& s) { std::fprintf(stderr, "serve: %s\n", s.c_str()); };
+  if (!(opt_.speed > 0) || !std::isfinite(opt_.speed))
+    throw std::invalid_argument("--speed must be a positive number");
+  for (std::size_t i = 0; i < world_.robot_count(); ++i) {
+    auto s = std::make_unique<Slot>();
+    s->index = i;
+    s->robot = &world_.robot(i);
+    slots_.push_back(std::move(s));
+  }
+}
+
+Server::~Server() {
+  for (auto& s : slots_)
+    if (s->conn) s->robot->command({0, 0});
+}
+
+int Server::listen_tcp(std::size_t robot, const std::string& host, int port) {
+  Slot& s = *slots_.at(robot);
+  s.listener = std::make_unique<TcpListener>(host, port);
+  s.status.port = s.listener->port();
+  opt_.log(s.name() + ": listening on " + host + ":" + std::to_string(s.status.port));
+  return s.status.port;
+}
+
+void Server::attach_serial(std::size_t robot, std::unique_ptr<Transport> line) {
+  Slot& s = *slots_.at(robot);
+  s.serial = true;
+  s.conn = std::move(line);
+  auto& slot = s;
+  s.session = std::make_unique<Session>(*s.robot, opt_.identity, true,
+                                        [this, &slot](const std::string& m) { opt_.log(slot.name() + ": " + m); });
+  ++s.status.clients;
+  s.status.connected = true;
+}
+
+Server::RobotStatus Server::status(std::size_t robot) const {
+  const Slot& s = *slots_.at(robot);
+  RobotStatus st = s.status;
+  st.connected = s.conn != nullptr;
+  if (s.session) {
+    st.rx = s.session->receiver_stats();
+    st.counters = s.session->counters();
+  }
+  return st;
+}
+
+void Server::drop(Slot& s, const std::string& why, bool bad_input, bool line_dead) {
+  opt_.log(s.name() + ": closing connection: " + why);
+  // Safety first: a vanished client must not leave the robot driving.
+  s.robot->command({0, 0});
+  if (bad_input) ++s.status.dropped;
+  if (s.session) {
+    s.status.rx = s.session->receiver_stats();
+    s.status.counters = s.session->counters();
+  }
+  s.out.clear();
+  if (s.serial) {
+    // The line stays: a fresh session waits for the next client's SYNC0.
+    if (s.conn && !line_dead) {
+      auto& slot = s;
+      s.session = std::make_unique<Session>(*s.robot, opt_.identity, true,
+                                            [this, &slot](const std::string& m) { opt_.log(slot.name() + ": " + m); });
+      return;
+    }
+  }
+  s.conn.reset();
+  s.session.reset();
+}
+
+void Server::flush(Slot& s) {
+  if (!s.conn || s.out.empty()) return;
+  try {
+    s.conn->write(s.out, std::chrono::milliseconds(500));
+    s.out.clear();
+  } catch (const TransportError& e) {
+    drop(s, e.what(), false, true);
+    return;
+  }
+  if (int b = s.session ? s.session->take_baud_change() : -1; b > 0) {
+    try {
+      s.conn->set_baud(b);
+      opt_.log(s.name() + ": HOSTBAUD: line now at " + std::to_string(b) + " baud");
+    } catch (const std::exception& e) {
+      opt_.log(s.name() + ": HOSTBAUD failed: " + e.what());
+    }
+  }
+}
+
+void Server::poll_io(std::chrono::milliseconds wait) {
+  std::vector<pollfd> fds;
+  std::vector<std::pair<Slot*, bool>> who;  // slot, is-listener
+  for (auto& s : slots_) {
+    if (s->listener) {
+      fds.push_back({s->listener->fd(), POLLIN, 0});
+      who.emplace_back(s.get(), true);
+    }
+    if (s->conn) {
+      fds.push_back({s->conn->fd(), POLLIN, 0});
+      who.emplace_back(s.get(), false);
+    }
+  }
+  int r = ::poll(fds.data(), fds.size(), static_cast<int>(std::max<long long>(0, wait.count())));
+  if (r <= 0) return;
+  for (std::size_t i = 0; i < fds.size(); ++i) {
+    if (!fds[i].revents) continue;
+    Slot& s = *who[i].first;
+    if (who[i].second) {
+      while (auto c = s.listener->accept()) {
+        if (s.conn) {
+          // One client per robot, as the real serial port: refuse the newcomer, keep the first.
+          ++s.status.refused;
+          opt_.log(s.name() + ": refused " + c->description() + ": a client is already connected");
+          continue;  // closing c on scope exit
+        }
+        opt_.log(s.name() + ": client " + c->description() + " connected");
+        s.conn = std::move(c);
+        auto& slot = s;
+        s.session = std::make_unique<Session>(*s.robot, opt_.identity, false,
+                                              [this, &slot](const std::string& m) { opt_.log(slot.name() + ": " + m); });
+        ++s.status.clients;
+      }
+      continue;
+    }
+    if (!s.conn) continue;
+    std::uint8_t buf[kReadChunk];
+    try {
+      std::size_t n = s.conn->read(buf, std::chrono::milliseconds(0));
+      if (n == 0) continue;
+      s.session->receive(std::span(buf, n), world_.time(), s.out);
+    } catch (const TransportError& e) {
+      drop(s, e.what(), false, true);
+      continue;
+    }
+    Session& ss = *s.session;
+    if (ss.closed()) {
+      flush(s);
+      drop(s, "client sent CLOSE", false, false);
+      continue;
+    }
+    if (std::uint64_t g = ss.garbage_since_last_packet(); g > opt_.garbage_limit) {
+      drop(s, std::to_string(g) + " bytes without a valid packet: not an ARCOS client", true, false);
+      continue;
+    }
+    flush(s);
+  }
+}
+
+void Server::step() {
+  world_.advance();
+  double t = world_.time();
+  for (auto& s : slots_) {
+    if (!s->session) continue;
+    s->session->tick(t, s->out);
+    flush(*s);
+  }
+}
+
+void Server::run(const std::atomic<bool>& stop) {
+  using clock = std::chrono::steady_clock;
+  const double dt = world_.step_period();
+  auto wall0 = clock::now();
+  double sim0 = world_.time();
+  // The only wall clock in the simulation's path: it paces how fast simulated time may run.
+  while (!stop.load()) {
+    double target = sim0 + std::chrono::duration<double>(clock::now() - wall0).count() * opt_.speed;
+    int steps = 0;
+    while (world_.time() + dt <= target + 1e-12) {
+      step();
+      if (++steps >= 1000) break;  // keep I/O serviced even when behind
+    }
+    if (target - world_.time() > 1.0) {
+      opt_.log("falling behind by " + std::to_string(target - world_.time()) +
+               " s of simulated time; resetting the pace (try a lower --speed)");
+      wall0 = clock::now();
+      sim0 = world_.time();
+    }
+    double ahead = world_.time() + dt - target;  // sim seconds until the next step is due
+    auto wait = std::chrono::milliseconds(static_cast<long long>(std::clamp(ahead / opt_.speed * 1000, 0.0, 10.0)));
+    poll_io(wait);
+  }
+}
+
+}  // namespace tracklab::arcos

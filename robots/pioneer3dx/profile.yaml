@@ -1,0 +1,60 @@
+# Pioneer 3-DX robot profile. All values SI (m, rad, s, V, A, N m); every key is required and
+# unknown keys are rejected (sim/profile.cpp). Sources: shared/docs/pioneer3dx.md ("p3dx doc"),
+# shared/docs/arcos-protocol.md ("ARCOS doc"), and the paper's section 4.1 ("paper").
+
+urdf: pioneer3dx.urdf               # resolved against this file's folder
+left_wheel_joint: left_wheel_joint  # continuous joint of the left drive wheel in the URDF
+right_wheel_joint: right_wheel_joint
+
+# One DC motor + gearbox per drive wheel (Pittman GM9236-class, 12 V winding).
+motor:
+  battery_voltage: 12.0     # V; the P3-DX runs on 12 V sealed lead-acid packs (p3dx doc)
+  resistance: 0.71          # ohm; armature resistance of a 12 V 9236-frame winding (datasheet order)
+  torque_constant: 0.0229   # N m/A = V s/rad; with 38.3:1 gives 12 V no-load 13.7 rad/s = 1.33 m/s rim,
+                            #   just above the 1.2 m/s wheel limit (p3dx doc, Webots)
+  gear_ratio: 38.3          # motor turns per wheel turn; of 19.7 and 38.3 this one matches ARCOS
+                            #   TicksMM ~128 (500 x 4 x 38.3 / (pi 195 mm) = 125) and the 1.2 m/s top
+  gear_efficiency: 0.73     # 3-stage spur gearbox, typical for the GM9236 38.3:1 head
+  current_limit: 4.0        # A; drive limit: 2.6 N m at the wheel, ~5 m/s^2 for 9 kg, far above profile
+  rotor_inertia: 7.1e-6     # kg m^2 at the motor shaft (9236-frame datasheet order); x38.3^2 at wheel
+  viscous_friction: 0.002   # N m s/rad at the wheel; gearbox and bearing drag, small next to back-EMF
+
+# The microcontroller (ARCOS) as sim/firmware.hpp models it.
+firmware:
+  wheel_radius_left: 0.0975   # m; 195 mm wheels (p3dx doc). Beliefs: set != URDF for odometry error
+  wheel_radius_right: 0.0975  # m
+  wheel_separation: 0.33      # m; geometric track, Webots hinges at y = +-0.165 (p3dx doc)
+  encoder_ticks_per_rev: 76600  # ticks per wheel turn: 500-line encoder x 4 (quadrature) x 38.3
+
+  servo_rate: 200.0           # Hz; 5 ms motor-control cycle, >> the ~15 Hz wheel loop it closes
+  kp: 4.0                     # duty per m/s of rim-speed error; loop crossover ~ 5 x the motor's
+                              #   open-loop bandwidth (1.33 m/s per unit duty)
+  ki: 40.0                    # duty per m; PI zero at 10 rad/s, removes the back-EMF steady error
+  kd: 0.0                     # duty per m/s^2; unused: encoder-difference speed is too coarse at 5 ms
+  max_duty: 1.0               # PWM full scale (CONFIG PwmMax)
+
+  trans_accel: 0.3            # m/s^2; ARCOS/MobileSim default TransAccel 300 mm/s^2 (p3dx doc);
+                              #   a 0.3 m/s step ramps in 1 s, which a FOPDT fit reads as tau ~0.5 s (paper)
+  trans_decel: 0.3            # m/s^2; TransDecel 300 mm/s^2 (ARCOS doc)
+  rot_accel: 1.7453292519943295  # rad/s^2 = 100 deg/s^2, RotAccel default (p3dx doc); a 0.5 rad/s
+                                 #   step ramps in 0.29 s, read as tau ~0.15 s (paper)
+  rot_decel: 1.7453292519943295  # rad/s^2 = 100 deg/s^2, RotDecel default (ARCOS doc)
+  trans_vel_max: 1.0          # m/s; SETV default, MobileSim TransVelMax 1000 mm/s (ARCOS doc)
+  rot_vel_max: 1.7453292519943295  # rad/s = 100 deg/s; MobileSim RotVelMax (ARCOS doc)
+  trans_vel_top: 1.2          # m/s; absolute top: the wheel limit 1.2 m/s (p3dx doc) this motor holds
+  rot_vel_top: 5.235987755982989  # rad/s = 300 deg/s; lower end of ARCOS RotVelTop (p3dx doc)
+
+  trans_latency: 0.05         # s; host link + command parsing. First value so the linear t0 comes out
+                              #   at the paper's 0.22 s: 0.05 + 0.05 (report window) + ~0.1 (ramp)
+  rot_latency: 0.23           # s; the paper's t0_w = 0.32 s less the 0.05 s window and ~0.03 s ramp
+  report_period: 0.1          # s; SIP cycle 100 ms (ARCOS doc SipCycle)
+  watchdog_timeout: 2.0       # s; ARCOS Watchdog ~2000 ms (ARCOS doc)
+
+  stall_duty: 0.95            # fraction of full PWM counted as pushing hard (StallVal analogue)
+  stall_time: 0.5             # s pushing hard without turning before the stall flag (StallCount)
+  stall_speed: 0.01           # m/s rim; slower than this a pushed wheel counts as not turning
+
+# The robot's reduced-order models (controllers read these); the paper's identified values.
+models:
+  linear: {k: 1.0, tau: 0.5, t0: 0.22}    # G_v = e^(-0.22 s)/(0.5 s + 1), 1, s, s (paper)
+  angular: {k: 1.0, tau: 0.15, t0: 0.32}  # G_w = e^(-0.32 s)/(0.15 s + 1), 1, s, s (paper)

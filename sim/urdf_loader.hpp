@@ -1,0 +1,134 @@
+// URDF -> Bullet: parses a URDF with urdfdom into a validated description (UrdfModel), and
+// instantiates it in a World as a Featherstone btMultiBody (UrdfMultiBody). Any tree-shaped URDF
+// with fixed, continuous, revolute and prismatic joints and box/cylinder/sphere collisions.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+class btMultiBody;
+
+namespace tracklab {
+
+class World;
+
+// A primitive in its own frame; a URDF cylinder's axis is its z.
+struct Geometry {
+  enum class Type { Box, Cylinder, Sphere, Mesh };
+  Type type = Type::Box;
+  // box: edge lengths; cylinder: (radius, radius, length); sphere: (r, r, r); mesh: scale.
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+  std::string mesh;  // mesh filename as the URDF writes it (visuals only)
+};
+
+struct UrdfVisual {
+  Geometry geometry;
+  Eigen::Vector4d rgba{0.7, 0.7, 0.7, 1.0};  // the material's colour, grey without one
+  Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  // in the link frame
+};
+
+struct UrdfCollision {
+  Geometry geometry;
+  Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  // in the link frame
+};
+
+struct UrdfLink {
+  std::string name;
+  int parent_joint = -1;  // index into UrdfModel::joints; -1 for the root
+  bool has_inertial = false;
+  double mass = 0;                                                    // kg
+  Eigen::Isometry3d inertial_origin = Eigen::Isometry3d::Identity();  // in the link frame
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  // kg m^2 about the COM, inertial frame
+  std::vector<UrdfVisual> visuals;
+  std::vector<UrdfCollision> collisions;
+};
+
+struct UrdfJoint {
+  enum class Type { Fixed, Continuous, Revolute, Prismatic };
+  std::string name;
+  Type type = Type::Fixed;
+  int parent = -1, child = -1;  // link indices
+  // Joint frame in the parent link's frame; the child link's frame at q = 0.
+  Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();  // unit, in the joint frame
+  double lower = 0, upper = 0;                      // rad or m (revolute, prismatic)
+  double damping = 0, friction = 0;                 // <dynamics>: N m s/rad, N m (or N s/m, N)
+};
+
+struct UrdfModel {
+  std::string name;
+  std::filesystem::path file;
+  std::vector<UrdfLink> links;  // links[0] is the root; every parent comes before its children
+  std::vector<UrdfJoint> joints;
+  int link_index(const std::string& name) const;   // -1 if absent
+  int joint_index(const std::string& name) const;  // -1 if absent
+  double total_mass() const;                       // kg, sum of the links' masses
+};
+
+// Parses and validates; throws std::runtime_error "FILE: ..." (urdfdom's own message on a parse
+// error; link or joint name on bad mass, inertia, geometry, limits or a non-finite number).
+UrdfModel load_urdf(const std::filesystem::path& file);
+
+// How a URDF becomes a multibody.
+struct MultiBodyOptions {
+  Eigen::Isometry3d base_pose = Eigen::Isometry3d::Identity();  // root link frame in the world
+  bool fixed_base = false;
+  double friction = 1.0;           // each collider's coefficient (Bullet multiplies the floor's)
+  double rolling_friction = 0.0;   // m; see FloorParams
+  double spinning_friction = 0.0;  // m
+  double collision_margin = 0.001;  // m, Bullet's shape margin for boxes and cylinders
+  // Cylinders spinning about their own axis on a continuous or revolute joint are wheels: give
+  // them a round tyre cross-section (margin = half width) so the contact stays in the mid-plane.
+  bool round_tyres = true;
+  std::map<std::string, double> joint_friction;  // N m or N, by joint; overrides <dynamics friction>
+  std::map<std::string, double> joint_armature;  // kg m^2 (or kg) added about the joint axis
+};
+
+// A UrdfModel living in a World as one btMultiBody. Fixed joints are merged into their parent
+// body (Bullet then steps only movable joints); every URDF link keeps its own pose.
+class UrdfMultiBody {
+ public:
+  UrdfMultiBody(World& world, UrdfModel model, const MultiBodyOptions& options = {});
+  ~UrdfMultiBody();  // removes everything it added from the world
+  UrdfMultiBody(const UrdfMultiBody&) = delete;
+  UrdfMultiBody& operator=(const UrdfMultiBody&) = delete;
+
+  const UrdfModel& model() const { return model_; }
+  btMultiBody& multibody() { return *body_; }
+  const btMultiBody& multibody() const { return *body_; }
+  double mass() const;  // kg, as Bullet holds it (merged bodies, armature excluded)
+
+  // Movable joints by URDF joint index; throw for a fixed joint or a bad index.
+  double joint_position(int joint) const;  // rad or m
+  double joint_velocity(int joint) const;  // rad/s or m/s
+  void add_joint_torque(int joint, double effort);  // N m or N, for the coming step only
+  void set_joint_state(int joint, double position, double velocity);  // teleport (tests, reset)
+  int bullet_link(int joint) const;  // btMultiBody link index driven by the joint
+
+  Eigen::Isometry3d link_pose(int link) const;  // world pose of the URDF link frame
+  Eigen::Isometry3d base_pose() const { return link_pose(0); }
+  Eigen::Vector3d base_linear_velocity() const;   // m/s, world frame, at the root link's origin
+  Eigen::Vector3d base_angular_velocity() const;  // rad/s, world frame
+
+  // A visual with its world pose now, for the renderer.
+  struct PlacedVisual {
+    int link;
+    const UrdfVisual* visual;
+    Eigen::Isometry3d pose;  // world pose of the visual's frame
+  };
+  std::vector<PlacedVisual> visuals() const;
+
+ private:
+  struct Impl;
+  World& world_;
+  UrdfModel model_;
+  btMultiBody* body_ = nullptr;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tracklab

@@ -1,0 +1,61 @@
+// The physics world: a Bullet Featherstone multibody world with gravity, a flat floor and a fixed
+// step. Several robots may share one world; each registers a pre-step hook for its actuators.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+
+class btMultiBodyDynamicsWorld;
+
+namespace tracklab {
+
+// The floor's contact material. Bullet multiplies it by each link's own coefficient.
+struct FloorParams {
+  double friction = 0.9;          // Coulomb coefficient (rubber on sealed concrete ~0.8-1.0)
+  double rolling_friction = 0.0;  // m, lever arm of the rolling-resistance torque per newton
+  double spinning_friction = 0.0;  // m, same for torsion about the contact normal
+};
+
+struct WorldParams {
+  double dt = 1e-3;  // s, fixed physics step (1 kHz)
+  Eigen::Vector3d gravity{0, 0, -9.81};  // m/s^2
+  FloorParams floor;
+  int solver_iterations = 10;  // sequential-impulse sweeps per step
+};
+
+class World {
+ public:
+  explicit World(const WorldParams& params = {});  // throws on a bad dt or non-finite value
+  ~World();
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  // Advances one fixed step: runs the pre-step hooks in registration order, then Bullet.
+  void step();
+  std::int64_t steps() const { return steps_; }  // physics steps taken so far
+  double time() const { return static_cast<double>(steps_) * params_.dt; }  // s, steps x dt
+  double dt() const { return params_.dt; }
+  const WorldParams& params() const { return params_; }
+
+  // A hook called before every step with the index of the step about to run (0, 1, ...).
+  using PreStep = std::function<void(std::int64_t step)>;
+  int add_pre_step(PreStep hook);  // returns an id for remove_pre_step
+  void remove_pre_step(int id);
+
+  btMultiBodyDynamicsWorld& bullet() { return *dynamics_; }
+
+ private:
+  struct Bullet;  // the Bullet objects the world owns, in construction order
+  WorldParams params_;
+  std::unique_ptr<Bullet> bt_;
+  btMultiBodyDynamicsWorld* dynamics_ = nullptr;
+  std::int64_t steps_ = 0;
+  std::vector<std::pair<int, PreStep>> hooks_;
+  int next_hook_id_ = 0;
+};
+
+}  // namespace tracklab

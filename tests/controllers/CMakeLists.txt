@@ -1,0 +1,57 @@
+# Controller tests. They link the host loader built from sim/controller_plugin.cpp on its own, so
+# they do not wait on the rest of tracklab_sim, and load the built-ins from the build's plugin
+# folder exactly as the app does.
+add_library(tracklab_ctl_host STATIC ${CMAKE_SOURCE_DIR}/sim/controller_plugin.cpp)
+target_include_directories(tracklab_ctl_host PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(tracklab_ctl_host PUBLIC tracklab::abi ${CMAKE_DL_LIBS})
+
+# Small plugins that misbehave, one per loader error; kept out of the build's plugin folder so
+# `tracklab controllers` never lists them.
+set(CTL_TEST_PLUGIN_DIR ${CMAKE_CURRENT_BINARY_DIR}/plugins)
+set(ctl_test_plugins)
+function(ctl_test_plugin name source)
+  add_library(ctl_plugin_${name} MODULE ${source})
+  target_link_libraries(ctl_plugin_${name} PRIVATE tracklab::abi)
+  target_compile_definitions(ctl_plugin_${name} PRIVATE PLUGIN_NAME="${name}" ${ARGN})
+  set_target_properties(ctl_plugin_${name} PROPERTIES PREFIX "lib" OUTPUT_NAME tracklab_${name}
+    LIBRARY_OUTPUT_DIRECTORY ${CTL_TEST_PLUGIN_DIR})
+  set(ctl_test_plugins ${ctl_test_plugins} ctl_plugin_${name} PARENT_SCOPE)
+endfunction()
+ctl_test_plugin(faulty plugins/faulty.cpp)
+ctl_test_plugin(empty plugins/variants.c VARIANT_EMPTY)
+ctl_test_plugin(misnamed plugins/variants.c VARIANT_MISNAMED)
+ctl_test_plugin(bad_abi plugins/variants.c VARIANT_BAD_ABI)
+ctl_test_plugin(no_entry plugins/variants.c VARIANT_NO_ENTRY)
+ctl_test_plugin(bad_default plugins/variants.c VARIANT_BAD_DEFAULT)
+ctl_test_plugin(no_compute plugins/variants.c VARIANT_NO_COMPUTE)
+# Not a shared library at all: dlopen must fail with a message, not crash.
+file(WRITE ${CTL_TEST_PLUGIN_DIR}/libtracklab_not_elf.so "this is not an ELF file\n")
+
+tracklab_add_gtests(tracklab_ctl_host)
+file(GLOB ctl_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+foreach(src ${ctl_tests})
+  get_filename_component(name ${src} NAME_WE)
+  add_dependencies(${name} tracklab_controllers ${ctl_test_plugins})
+  target_compile_definitions(${name} PRIVATE CTL_TEST_PLUGIN_DIR="${CTL_TEST_PLUGIN_DIR}")
+endforeach()
+
+# `tracklab controllers` on its own: the command's source with CLI11, no other app file.
+if(TARGET ctl_cli_test)
+  target_sources(ctl_cli_test PRIVATE ${CMAKE_SOURCE_DIR}/app/cmd_controllers.cpp)
+  target_link_libraries(ctl_cli_test PRIVATE CLI11::CLI11)
+endif()
+
+# The out-of-tree example: install the `controllers` component into a scratch prefix, build
+# examples/controller-plugin against it with find_package(tracklab), load the result through the
+# host loader and compute one step (ctl_example_host checks the numbers).
+add_executable(ctl_example_host example_host.cpp)
+target_link_libraries(ctl_example_host PRIVATE tracklab_ctl_host)
+add_dependencies(ctl_example_host tracklab_controllers)
+add_test(NAME ctl_example_plugin
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/example-plugin -DHOST=$<TARGET_FILE:ctl_example_host>
+    -DGENERATOR=${CMAKE_GENERATOR} -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+    -DCMAKE_C_COMPILER=${CMAKE_C_COMPILER}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/example_plugin_test.cmake)
+set_tests_properties(ctl_example_plugin PROPERTIES LABELS controllers TIMEOUT 300)

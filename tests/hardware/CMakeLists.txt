@@ -1,0 +1,26 @@
+# ARCOS protocol, transports, server and client backend; the end-to-end tests drive a simulated
+# robot, so tracklab_sim is linked too.
+tracklab_add_gtests(tracklab_hardware tracklab_sim)
+
+# The receiver fuzz target: built straight with clang++ (libFuzzer needs clang, the project may
+# be built with gcc), then a bounded run over the committed seed corpus as a ctest.
+find_program(TRACKLAB_CLANGXX NAMES clang++ clang++-14)
+if(TRACKLAB_CLANGXX)
+  set(fuzz_bin ${CMAKE_BINARY_DIR}/arcos_fuzz)
+  set(fuzz_sources ${CMAKE_CURRENT_SOURCE_DIR}/arcos_fuzz.cpp
+      ${CMAKE_SOURCE_DIR}/hardware/arcos/protocol.cpp ${CMAKE_SOURCE_DIR}/hardware/arcos/packets.cpp)
+  add_custom_command(OUTPUT ${fuzz_bin}
+    COMMAND ${TRACKLAB_CLANGXX} -std=c++20 -g -O1 -Wall -Wextra -fsanitize=fuzzer,address,undefined
+            -fno-sanitize-recover=undefined -I${CMAKE_SOURCE_DIR} ${fuzz_sources} -o ${fuzz_bin}
+    DEPENDS ${fuzz_sources} ${CMAKE_SOURCE_DIR}/hardware/arcos/protocol.hpp
+            ${CMAKE_SOURCE_DIR}/hardware/arcos/packets.hpp
+    COMMENT "Building the ARCOS receiver fuzz target with clang++ (libFuzzer)")
+  add_custom_target(arcos_fuzz ALL DEPENDS ${fuzz_bin})
+  # Runs on a scratch copy so the committed corpus is only ever the seeds.
+  add_test(NAME arcos_fuzz_receiver
+    COMMAND sh -c "rm -rf fuzz_work && mkdir -p fuzz_work && cp ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_corpus/* fuzz_work/ && ${fuzz_bin} -runs=300000 -max_len=1024 -timeout=10 fuzz_work"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(arcos_fuzz_receiver PROPERTIES LABELS hardware TIMEOUT 300)
+else()
+  message(STATUS "clang++ not found: the ARCOS fuzz target and its ctest are skipped")
+endif()

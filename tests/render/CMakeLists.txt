@@ -1,0 +1,1 @@
+tracklab_add_gtests(tracklab_render)
