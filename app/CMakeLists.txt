@@ -21,3 +21,7 @@ foreach(lib tracklab_render tracklab_hardware)
   endif()
 endforeach()
 install(TARGETS tracklab RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The built-in controllers are loaded at run time, so building the app builds them too.
+if(TARGET tracklab_controllers)
+  add_dependencies(tracklab tracklab_controllers)
+endif()

@@ -17,10 +17,9 @@ struct PreparedRun;
 struct RecordingOptions {
   std::string video;                   // --video FILE.mp4
   std::vector<std::string> snapshots;  // --snapshot T:FILE.png
-  std::string camera = "top-down";     // --camera top-down|follow|chase|fixed
-  std::string camera_position, camera_target;  // --camera-pos x,y,z --camera-target x,y,z (fixed)
+  std::string camera = "top-down";     // --camera top-down | follow | chase | fixed:P:T
   std::string resolution = "1280x720";  // --resolution WxH
-  double fps = 30;                      // --fps
+  int fps = 30;                         // --fps
   bool plots = true;                    // figures beside the logs (--no-plots to skip)
 };
 

@@ -64,7 +64,7 @@ void fill_models(Scenario& s, const Controller& controller,
     bool declared = false;
     for (const auto& p : controller.params()) declared |= p.name == name;
     // An explicit controller.<name> in the scenario wins over the model file and the profile.
-    if (declared && (models_file || !s.controller.params.count(name))) {
+    if (declared && !s.controller.params.count(name)) {
       char buf[32];
       std::snprintf(buf, sizeof buf, "%.17g", value);
       s.controller.params[name] = buf;

@@ -18,8 +18,8 @@ Eigen::Vector3d parse_vec3(const std::string& text, const std::string& whole) {
   char c1 = 0, c2 = 0;
   if (!(in >> v.x() >> c1 >> v.y() >> c2 >> v.z()) || c1 != ',' || c2 != ',' || !in.eof() ||
       !v.allFinite()) {
-    throw std::invalid_argument("camera '" + whole + "': '" + text +
-                                "' is not X,Y,Z in metres; " + kUsage);
+    throw std::invalid_argument("camera '" + whole + "': '" + text + "' is not X,Y,Z in metres; " +
+                                kUsage);
   }
   return v;
 }

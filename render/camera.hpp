@@ -14,7 +14,7 @@ namespace tracklab::render {
 struct CameraSpec {
   enum class Mode { top_down, follow, chase, fixed };
   Mode mode = Mode::top_down;
-  int robot = 0;  // follow / chase: which robot of the scene
+  int robot = 0;                       // follow / chase: which robot of the scene
   Eigen::Vector3d position{0, -6, 6};  // fixed: eye, world
   Eigen::Vector3d target{0, 0, 0};     // fixed: point looked at, world
   double fov_y_deg = 50;               // perspective cameras (all but top-down)

@@ -1,17 +1,17 @@
 #include "render/renderer.hpp"
 
 #define GL_GLEXT_PROTOTYPES 1
-#include <GL/osmesa.h>
 #include <GL/gl.h>
 #include <GL/glext.h>
+#include <GL/osmesa.h>
 #include <ft2build.h>
 #include FT_FREETYPE_H
 #include <png.h>
 
-#include <algorithm>
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <algorithm>
+#include <assimp/Importer.hpp>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -33,8 +33,8 @@ struct GpuMesh {
 using Vertices = std::vector<float>;  // x y z nx ny nz per vertex
 
 void push_vertex(Vertices& v, const Eigen::Vector3d& p, const Eigen::Vector3d& n) {
-  v.insert(v.end(), {float(p.x()), float(p.y()), float(p.z()), float(n.x()), float(n.y()),
-                     float(n.z())});
+  v.insert(v.end(),
+           {float(p.x()), float(p.y()), float(p.z()), float(n.x()), float(n.y()), float(n.z())});
 }
 
 Vertices unit_box() {
@@ -267,7 +267,9 @@ std::string fixed(double v, int decimals) {
   return buf;
 }
 
-void set_color(const Rgba& c) { glColor4f(c[0], c[1], c[2], c[3]); }
+void set_color(const Rgba& c) {
+  glColor4f(c[0], c[1], c[2], c[3]);
+}
 
 void rect(float x0, float y0, float x1, float y1) {
   glBegin(GL_QUADS);
@@ -396,6 +398,7 @@ struct Renderer::Impl {
 
   void draw_polyline(const Polyline& line, double z) {
     if (line.points.size() < 2) return;
+    if (samples == 1) glEnable(GL_LINE_SMOOTH);
     glLineWidth(GLfloat(std::max(1.0, line.width_px * line_scale)));
     set_color(line.color);
     glBegin(GL_LINE_STRIP);
@@ -408,10 +411,13 @@ struct Renderer::Impl {
     for (std::size_t i = 1; i + 1 < line.points.size(); ++i) {
       const Eigen::Vector2d a = line.points[i] - line.points[i - 1];
       const Eigen::Vector2d b = line.points[i + 1] - line.points[i];
-      if (a.dot(b) < 0.9 * a.norm() * b.norm()) glVertex3d(line.points[i].x(), line.points[i].y(), z);
+      if (a.dot(b) < 0.9 * a.norm() * b.norm()) {
+        glVertex3d(line.points[i].x(), line.points[i].y(), z);
+      }
     }
     glEnd();
     glDisable(GL_POINT_SMOOTH);
+    glDisable(GL_LINE_SMOOTH);
   }
 
   void draw_world(const Scene& scene, const View& view) {
@@ -428,14 +434,17 @@ struct Renderer::Impl {
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LEQUAL);
     const double e = opt.floor_extent;
-    set_color(opt.floor);
-    glBegin(GL_QUADS);
-    glVertex3d(-e, -e, 0), glVertex3d(e, -e, 0), glVertex3d(e, e, 0), glVertex3d(-e, e, 0);
-    glEnd();
+    if (opt.camera.mode != CameraSpec::Mode::top_down) {  // top-down clears to the floor colour
+      set_color(opt.floor);
+      glBegin(GL_QUADS);
+      glVertex3d(-e, -e, 0), glVertex3d(e, -e, 0), glVertex3d(e, e, 0), glVertex3d(-e, e, 0);
+      glEnd();
+    }
 
     // Flat things lie on the floor in a fixed order; depth would z-fight them at a distance.
     glDisable(GL_DEPTH_TEST);
     glLineWidth(GLfloat(std::max(1.0, line_scale)));
+    if (samples == 1) glEnable(GL_LINE_SMOOTH);
     set_color(opt.grid);
     glBegin(GL_LINES);
     for (int i = -int(e); i <= int(e); ++i) {
@@ -443,6 +452,7 @@ struct Renderer::Impl {
       glVertex3d(-e, i, kGridHeight), glVertex3d(e, i, kGridHeight);
     }
     glEnd();
+    glDisable(GL_LINE_SMOOTH);
     draw_polyline(scene.reference, kReferenceHeight);
     for (const auto& r : scene.robots) {
       draw_polyline(r.odometry_trail, kTrailHeight);
@@ -523,7 +533,8 @@ struct Renderer::Impl {
     view.projection.row(1) *= -1;
     glBindFramebuffer(GL_FRAMEBUFFER, samples > 1 ? fbo_ms : fbo);
     glViewport(0, 0, opt.width, opt.height);
-    glClearColor(opt.background[0], opt.background[1], opt.background[2], 1);
+    const Rgba& clear = opt.camera.mode == CameraSpec::Mode::top_down ? opt.floor : opt.background;
+    glClearColor(clear[0], clear[1], clear[2], 1);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     draw_world(scene, view);
     draw_overlay(scene);
@@ -547,15 +558,21 @@ struct Renderer::Impl {
 Renderer::Renderer(const RenderOptions& options) : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.opt = options;
-  if (options.width <= 0 || options.height <= 0 || options.width > 8192 ||
-      options.height > 8192) {
+  if (options.width <= 0 || options.height <= 0 || options.width > 8192 || options.height > 8192) {
     throw std::runtime_error("render size " + std::to_string(options.width) + "x" +
                              std::to_string(options.height) + " is not within 1..8192 pixels");
   }
   m.line_scale = options.height / 720.0;
   m.dummy.assign(4 * 4 * 4, 0);
-  const int attrs[] = {OSMESA_FORMAT,  OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_STENCIL_BITS, 0,
-                       OSMESA_PROFILE, OSMESA_COMPAT_PROFILE, 0};
+  const int attrs[] = {OSMESA_FORMAT,
+                       OSMESA_RGBA,
+                       OSMESA_DEPTH_BITS,
+                       0,
+                       OSMESA_STENCIL_BITS,
+                       0,
+                       OSMESA_PROFILE,
+                       OSMESA_COMPAT_PROFILE,
+                       0};
   m.ctx = OSMesaCreateContextAttribs(attrs, nullptr);
   if (!m.ctx) throw std::runtime_error("OSMesa: cannot create an offscreen OpenGL context");
   try {
@@ -564,7 +581,8 @@ Renderer::Renderer(const RenderOptions& options) : impl_(std::make_unique<Impl>(
     m.box = upload(unit_box());
     m.cylinder = upload(unit_cylinder(40));
     m.sphere = upload(unit_sphere(32, 16));
-    m.font = std::make_unique<Font>(options.font, std::max(10, int(std::lround(options.height / 38.0))));
+    m.font =
+        std::make_unique<Font>(options.font, std::max(10, int(std::lround(options.height / 38.0))));
 
     glEnable(GL_LIGHT0);
     const GLfloat black[4] = {0, 0, 0, 1};
@@ -613,9 +631,15 @@ void Renderer::render(const Scene& scene, Image& out) {
   impl_->render(scene, out);
 }
 
-void Renderer::set_camera(const CameraSpec& camera) { impl_->opt.camera = camera; }
-const RenderOptions& Renderer::options() const { return impl_->opt; }
-int Renderer::samples() const { return impl_->samples; }
+void Renderer::set_camera(const CameraSpec& camera) {
+  impl_->opt.camera = camera;
+}
+const RenderOptions& Renderer::options() const {
+  return impl_->opt;
+}
+int Renderer::samples() const {
+  return impl_->samples;
+}
 
 std::string Renderer::gl_version() const {
   Impl::Current current(*impl_);

@@ -21,13 +21,15 @@ struct Image {
 
 struct RenderOptions {
   int width = 1280, height = 720;  // pixels
-  int samples = 4;                 // multisample anti-aliasing; 1 turns it off
+  // Multisample anti-aliasing (llvmpipe offers up to 4). It costs ~3-4x the frame time in
+  // llvmpipe; with 1, lines (grid, paths) are still anti-aliased as smooth lines, solids are not.
+  int samples = 4;
   CameraSpec camera;
   std::string font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
   Rgba background{0.80f, 0.86f, 0.92f, 1};
-  Rgba floor{0.93f, 0.93f, 0.90f, 1};   // unlit, so its pixels are exactly this colour
-  Rgba grid{0.62f, 0.62f, 0.60f, 1};    // 1 m lines
-  double floor_extent = 50;             // m, the floor covers [-extent, extent]^2
+  Rgba floor{0.93f, 0.93f, 0.90f, 1};  // unlit, so its pixels are exactly this colour
+  Rgba grid{0.62f, 0.62f, 0.60f, 1};   // 1 m lines
+  double floor_extent = 50;            // m, the floor covers [-extent, extent]^2
   // Fixed-function lighting: one directional light plus ambient (specular off).
   Eigen::Vector3d light_direction{0.3, 0.5, 1.0};  // towards the light, world
   float ambient = 0.35f, diffuse = 0.65f;

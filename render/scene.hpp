@@ -34,15 +34,15 @@ struct Polyline {
 
 // What the HUD shows about one robot; unset values are left out.
 struct RobotStatus {
-  std::optional<double> v_cmd, w_cmd;  // m/s, rad/s: commanded
-  std::optional<double> v, w;          // m/s, rad/s: measured
+  std::optional<double> v_cmd, w_cmd;    // m/s, rad/s: commanded
+  std::optional<double> v, w;            // m/s, rad/s: measured
   std::optional<double> position_error;  // m, distance to the current reference point
 };
 
 // One robot: its visual shapes, its base pose (for cameras and framing) and its trails.
 struct Robot {
   std::string name;  // legend and HUD label (the controller's name in a comparison)
-  Rgba color{0.1f, 0.3f, 0.9f, 1.0f};  // legend colour
+  Rgba color{0.1f, 0.3f, 0.9f, 1.0f};                      // legend colour
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // base frame, x forward, z up
   std::vector<Shape> shapes;
   Polyline truth_trail;     // ground-truth path so far
@@ -57,7 +57,7 @@ struct Scene {
   Polyline reference{{}, {0.85f, 0.05f, 0.05f, 1.0f}, 3};
   bool show_hud = true;
   std::vector<std::string> hud_extra;  // more HUD lines, after the generated ones
-  bool show_legend = true;              // name + colour per robot, when there are robots
+  bool show_legend = true;             // name + colour per robot, when there are robots
 };
 
 // The HUD lines the renderer draws for a scene (time, then one line per robot, then extras).

@@ -6,3 +6,5 @@ target_include_directories(tracklab_sim PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(tracklab_sim
   PUBLIC tracklab::abi Eigen3::Eigen yaml-cpp PkgConfig::BULLET PkgConfig::URDFDOM ${CMAKE_DL_LIBS}
          Threads::Threads)
+# Scenarios built without a file find robots/ and worlds/ in the source tree.
+target_compile_definitions(tracklab_sim PRIVATE TRACKLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

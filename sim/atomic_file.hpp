@@ -21,7 +21,7 @@ class AtomicFile {
   AtomicFile& operator=(const AtomicFile&) = delete;
 
   void write(std::string_view data);  // buffered; throws on a write error (disk full, ...)
-  void commit();  // flush, fsync, rename to PATH, fsync the folder; once only
+  void commit();                      // flush, fsync, rename to PATH, fsync the folder; once only
   bool committed() const { return committed_; }
   const std::filesystem::path& path() const { return path_; }
   const std::filesystem::path& temp_path() const { return tmp_; }

@@ -23,7 +23,9 @@ constexpr size_t kErrLen = 512;
 constexpr const char* kPrefix = "libtracklab_";
 constexpr const char* kSuffix = ".so";
 
-std::string quote(const std::string& s) { return "'" + s + "'"; }
+std::string quote(const std::string& s) {
+  return "'" + s + "'";
+}
 
 std::string shortest(double v) {
   char buf[64];
@@ -129,7 +131,8 @@ Library open_library(const fs::path& path, const std::string& requested) {
     throw ControllerError(lib.label + ": " + TRACKLAB_CONTROLLER_ENTRY +
                           "() threw an unknown exception");
   }
-  if (!lib.desc) throw ControllerError(lib.label + ": " + TRACKLAB_CONTROLLER_ENTRY + "() returned NULL");
+  if (!lib.desc)
+    throw ControllerError(lib.label + ": " + TRACKLAB_CONTROLLER_ENTRY + "() returned NULL");
   const tl_controller_plugin& d = *lib.desc;
   if (d.abi_version != TRACKLAB_CONTROLLER_ABI_VERSION)
     throw ControllerError(lib.label + ": wrong ABI version " + std::to_string(d.abi_version) +
@@ -204,7 +207,8 @@ std::vector<fs::path> controller_search_path() {
 #endif
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) dirs.push_back((exe.parent_path() / TRACKLAB_HOST_INSTALL_PLUGIN_REL).lexically_normal());
+  if (!ec)
+    dirs.push_back((exe.parent_path() / TRACKLAB_HOST_INSTALL_PLUGIN_REL).lexically_normal());
   std::vector<fs::path> unique;
   for (auto& d : dirs) {
     d = d.lexically_normal();
@@ -222,8 +226,7 @@ std::vector<ControllerInfo> list_controllers() {
     std::vector<fs::path> files;
     for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
       const std::string f = it->path().filename().string();
-      if (f.size() > prefix.size() + suffix.size() && f.starts_with(prefix) &&
-          f.ends_with(suffix))
+      if (f.size() > prefix.size() + suffix.size() && f.starts_with(prefix) && f.ends_with(suffix))
         files.push_back(it->path());
     }
     std::sort(files.begin(), files.end());
@@ -293,11 +296,21 @@ Controller Controller::load(const std::string& name_or_path) {
   return Controller(std::move(impl));
 }
 
-const std::string& Controller::name() const { return impl_->name; }
-const std::string& Controller::summary() const { return impl_->summary; }
-const fs::path& Controller::path() const { return impl_->lib.path; }
-const std::vector<ControllerParam>& Controller::params() const { return impl_->lib.params; }
-const std::vector<double>& Controller::param_values() const { return impl_->values; }
+const std::string& Controller::name() const {
+  return impl_->name;
+}
+const std::string& Controller::summary() const {
+  return impl_->summary;
+}
+const fs::path& Controller::path() const {
+  return impl_->lib.path;
+}
+const std::vector<ControllerParam>& Controller::params() const {
+  return impl_->lib.params;
+}
+const std::vector<double>& Controller::param_values() const {
+  return impl_->values;
+}
 
 std::vector<double> Controller::resolve(const ControllerParams& values) const {
   const auto& params = impl_->lib.params;
@@ -357,7 +370,8 @@ void Controller::configure(const ControllerParams& values, double T, const Robot
   const tl_controller_config config{T, limits.v_max, limits.w_max, impl_->values.data()};
   char err[kErrLen] = {};
   int rc = 0;
-  guarded(label, "configure", [&] { rc = impl_->lib.desc->configure(impl_->self, &config, err, kErrLen); });
+  guarded(label, "configure",
+          [&] { rc = impl_->lib.desc->configure(impl_->self, &config, err, kErrLen); });
   err[kErrLen - 1] = '\0';
   if (rc != 0) throw ControllerError(label + ": configure failed: " + err_text(err));
   reset();
@@ -382,7 +396,8 @@ tl_controller_output Controller::compute(const tl_controller_input& in) {
   tl_controller_output out{};
   char err[kErrLen] = {};
   int rc = 0;
-  guarded(label, "compute", [&] { rc = impl_->lib.desc->compute(impl_->self, &in, &out, err, kErrLen); });
+  guarded(label, "compute",
+          [&] { rc = impl_->lib.desc->compute(impl_->self, &in, &out, err, kErrLen); });
   err[kErrLen - 1] = '\0';
   if (rc != 0)
     throw ControllerError(label + ": compute failed at n = " + std::to_string(in.n) + ": " +

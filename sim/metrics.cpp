@@ -26,10 +26,18 @@ ErrorComponents map(const ErrorComponents& e, double (*f)(double, double), doubl
   return {f(e.e_x, arg), f(e.e_y, arg), f(e.e_v, arg), f(e.e_w, arg)};
 }
 
-double square(double e, double) { return e * e; }
-double absolute(double e, double) { return std::abs(e); }
-double time_abs(double e, double t) { return t * std::abs(e); }
-double divide(double e, double t) { return e / t; }
+double square(double e, double) {
+  return e * e;
+}
+double absolute(double e, double) {
+  return std::abs(e);
+}
+double time_abs(double e, double t) {
+  return t * std::abs(e);
+}
+double divide(double e, double t) {
+  return e / t;
+}
 
 }  // namespace
 

@@ -25,17 +25,17 @@ namespace tracklab {
 // The measured side of one sample: a pose's position and the body speeds.
 struct MeasuredState {
   Eigen::Vector2d position = Eigen::Vector2d::Zero();  // m
-  double v = 0, w = 0;                                  // m/s, rad/s
+  double v = 0, w = 0;                                 // m/s, rad/s
 };
 
 // One control period's signals.
 struct MetricsSample {
-  double t = 0;                                        // s
-  Eigen::Vector2d ref = Eigen::Vector2d::Zero();       // x_ref, y_ref, m
-  double v_ref = 0, w_ref = 0;                         // x1ez, x3ez: m/s, rad/s
-  double v_cmd = 0, w_cmd = 0;                         // commands sent: m/s, rad/s
-  MeasuredState seen;                                  // what the controller saw
-  std::optional<MeasuredState> truth;                  // ground truth, when the backend has it
+  double t = 0;                                   // s
+  Eigen::Vector2d ref = Eigen::Vector2d::Zero();  // x_ref, y_ref, m
+  double v_ref = 0, w_ref = 0;                    // x1ez, x3ez: m/s, rad/s
+  double v_cmd = 0, w_cmd = 0;                    // commands sent: m/s, rad/s
+  MeasuredState seen;                             // what the controller saw
+  std::optional<MeasuredState> truth;             // ground truth, when the backend has it
 };
 
 // One value per error component.

@@ -35,8 +35,8 @@ Motor::Output Motor::torque(double duty, double wheel_speed, double battery_volt
   const double battery = battery_voltage > 0 ? battery_voltage : p.battery_voltage;
   out.voltage = std::clamp(duty, -1.0, 1.0) * battery;
   const double back_emf = p.torque_constant * p.gear_ratio * wheel_speed;  // k_e = k_t in SI
-  out.current = std::clamp((out.voltage - back_emf) / p.resistance, -p.current_limit,
-                           p.current_limit);
+  out.current =
+      std::clamp((out.voltage - back_emf) / p.resistance, -p.current_limit, p.current_limit);
   // Efficiency taken as a plain factor in both power directions: the gearbox is back-drivable and
   // the loss model only has to be right in magnitude.
   out.torque = p.torque_constant * out.current * p.gear_ratio * p.gear_efficiency -

@@ -19,9 +19,10 @@ constexpr const char* kDefaultUrdf = "robots/pioneer3dx/pioneer3dx.urdf";
 constexpr const char* kDefaultProfile = "robots/pioneer3dx/profile.yaml";
 
 constexpr std::array<std::string_view, 12> kLeaves{
-    "robot.urdf",       "robot.profile",    "world.floor_friction", "trajectory.name",
-    "controller.name",  "T",                "duration",             "pose_source",
-    "initial_offset.x", "initial_offset.y", "initial_offset.theta", "backend"};
+    "robot.urdf",       "robot.profile",        "world.floor_friction",
+    "trajectory.name",  "controller.name",      "T",
+    "duration",         "pose_source",          "initial_offset.x",
+    "initial_offset.y", "initial_offset.theta", "backend"};
 constexpr std::array<std::string_view, 5> kSections{"robot", "world", "trajectory", "controller",
                                                     "initial_offset"};
 
@@ -39,7 +40,9 @@ struct Context {
 [[noreturn]] void fail(const std::string& origin, const std::string& key, const std::string& what) {
   throw std::runtime_error(origin + ": " + key + ": " + what);
 }
-[[noreturn]] void fail(const Entry& e, const std::string& what) { fail(e.origin, e.key, what); }
+[[noreturn]] void fail(const Entry& e, const std::string& what) {
+  fail(e.origin, e.key, what);
+}
 
 bool contains(auto const& list, std::string_view s) {
   return std::find(list.begin(), list.end(), s) != list.end();
@@ -51,7 +54,8 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
   if (node.IsMap()) {
     for (const auto& kv : node) {
       std::string where = file + ":" + std::to_string(kv.first.Mark().line + 1);
-      if (!kv.first.IsScalar()) fail(where, prefix.empty() ? "(top level)" : prefix, "key must be a plain name");
+      if (!kv.first.IsScalar())
+        fail(where, prefix.empty() ? "(top level)" : prefix, "key must be a plain name");
       const std::string& name = kv.first.Scalar();
       std::string path = prefix.empty() ? name : prefix + "." + name;
       if (name.empty() || name.find('.') != std::string::npos)
@@ -285,11 +289,13 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
           fail(e.origin, std::string(leaf), "expected a value, got a map");
       std::string known;
       for (std::string_view leaf : kLeaves) known += std::string(known.empty() ? "" : ", ") += leaf;
-      fail(e, "unknown key (expected one of " + known + ", controller.<param>, trajectory.<param>)");
+      fail(e,
+           "unknown key (expected one of " + known + ", controller.<param>, trajectory.<param>)");
     }
   }
 
-  if (s.robot.urdf.empty()) s.robot.urdf = resolve_path(kDefaultUrdf, "robot.urdf", "default", false, ctx);
+  if (s.robot.urdf.empty())
+    s.robot.urdf = resolve_path(kDefaultUrdf, "robot.urdf", "default", false, ctx);
   if (s.robot.profile.empty())
     s.robot.profile = resolve_path(kDefaultProfile, "robot.profile", "default", false, ctx);
 

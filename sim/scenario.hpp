@@ -9,7 +9,7 @@
 //   T [0.1] s            duration [one lap of the trajectory] s
 //   pose_source [odometry | truth]
 //   initial_offset.x, .y [0] m, .theta [0] rad: the robot's start pose relative to the first
-//     reference point and the reference's initial heading (world-frame x, y)
+//     reference point and the reference's initial heading (x along that heading, y to its left)
 // Relative paths (robot.*, csv:FILE, a controller given by path) resolve against the scenario
 // file's folder, then the repository root; a --set path first against the working directory.
 // Errors are std::runtime_error "FILE:LINE: KEY.PATH: what was expected" (or "--set K=V: ...").
@@ -43,10 +43,10 @@ struct Scenario {
     std::string name = "lacr";                  // plugin name, or absolute path to a plugin
     std::map<std::string, std::string> params;  // controller.<name>: value as written
   } controller;
-  double T = 0.1;         // s, control period
-  double duration = 0;    // s
+  double T = 0.1;       // s, control period
+  double duration = 0;  // s
   PoseSource pose_source = PoseSource::odometry;
-  Pose2 initial_offset;   // m, m, rad
+  Pose2 initial_offset;  // m, m, rad
   std::string backend = "sim";
 
   // Where each key was set ("FILE:LINE", "--set K=V" or "default"), for later error messages.

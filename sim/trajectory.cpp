@@ -36,9 +36,7 @@ class Square final : public Trajectory {
     auto [k, along] = locate(t);
     return corner(k) + direction(k) * along;
   }
-  Eigen::Vector2d velocity(double t) const override {
-    return direction(locate(t).first) * speed_;
-  }
+  Eigen::Vector2d velocity(double t) const override { return direction(locate(t).first) * speed_; }
   double duration() const override { return 4 * side_ / speed_; }
   double initial_heading() const override { return 0; }
 
@@ -112,16 +110,16 @@ class FigureEight final : public Trajectory {
   double r_, speed_;
 };
 
-// Bernoulli lemniscate p0(u) = a (cos u, sin u cos u) / (1 + sin^2 u), |p0'(u)| = a/sqrt(1+sin^2 u),
-// turned by -90 deg and shifted so the tip p0(0) lands on the origin heading +x. Constant speed
-// needs the arc length s(u), tabulated by Gauss-Legendre and inverted by Newton.
+// Bernoulli lemniscate p0(u) = a (cos u, sin u cos u) / (1 + sin^2 u), whose speed is
+// |p0'(u)| = a / sqrt(1 + sin^2 u); turned by -90 deg and shifted so the tip p0(0) lands on the
+// origin heading +x. Constant speed needs the arc length s(u): tabulated by Gauss-Legendre and
+// inverted by Newton.
 class Lemniscate final : public Trajectory {
  public:
   Lemniscate(double a, double speed) : a_(a), speed_(speed) {
     table_.resize(kIntervals + 1);
     table_[0] = 0;
-    for (int i = 0; i < kIntervals; ++i)
-      table_[i + 1] = table_[i] + arc(node(i), node(i + 1));
+    for (int i = 0; i < kIntervals; ++i) table_[i + 1] = table_[i] + arc(node(i), node(i + 1));
     length_ = table_.back();
   }
   Eigen::Vector2d position(double t) const override {
@@ -162,9 +160,9 @@ class Lemniscate final : public Trajectory {
   double parameter(double t) const {
     check_time(t);
     double target = fold(speed_ * t, length_);
-    int i = static_cast<int>(std::upper_bound(table_.begin(), table_.end(), target) -
-                             table_.begin()) -
-            1;
+    int i =
+        static_cast<int>(std::upper_bound(table_.begin(), table_.end(), target) - table_.begin()) -
+        1;
     i = std::clamp(i, 0, kIntervals - 1);
     double u0 = node(i);
     double u = u0 + (target - table_[i]) / ds(u0);
@@ -283,8 +281,7 @@ TrajectoryParams trajectory_defaults(const std::string& name) {
   return builtin_defaults(name);
 }
 
-std::unique_ptr<Trajectory> make_trajectory(const std::string& name,
-                                            const TrajectoryParams& params,
+std::unique_ptr<Trajectory> make_trajectory(const std::string& name, const TrajectoryParams& params,
                                             const std::filesystem::path& base_dir) {
   if (name.starts_with(kCsvPrefix)) {
     std::filesystem::path file = name.substr(kCsvPrefix.size());
@@ -316,8 +313,8 @@ std::unique_ptr<Trajectory> make_trajectory(const std::string& name,
 std::unique_ptr<Trajectory> load_csv_trajectory(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in)
-    throw std::runtime_error(file.string() + ": cannot open trajectory CSV: " +
-                             std::strerror(errno));
+    throw std::runtime_error(file.string() +
+                             ": cannot open trajectory CSV: " + std::strerror(errno));
   std::vector<double> ts;
   std::vector<Eigen::Vector2d> ps;
   std::string raw;
@@ -364,10 +361,8 @@ std::unique_ptr<Trajectory> load_csv_trajectory(const std::filesystem::path& fil
     ts.push_back(v[0]);
     ps.emplace_back(v[1], v[2]);
   }
-  if (in.bad())
-    throw std::runtime_error(file.string() + ": read error: " + std::strerror(errno));
-  if (ts.empty())
-    throw std::runtime_error(file.string() + ": no data rows (expected lines t,x,y)");
+  if (in.bad()) throw std::runtime_error(file.string() + ": read error: " + std::strerror(errno));
+  if (ts.empty()) throw std::runtime_error(file.string() + ": no data rows (expected lines t,x,y)");
   return std::make_unique<CsvTrajectory>(std::move(ts), std::move(ps));
 }
 

@@ -10,9 +10,12 @@
 #include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <mutex>
+#include <regex>
 #include <sstream>
 #include <stdexcept>
 
@@ -39,14 +42,18 @@ class CaptureHandler : public console_bridge::OutputHandler {
 
 std::mutex urdfdom_mutex;  // console_bridge's handler is process-global
 
-bool finite(const Eigen::Isometry3d& t) { return t.matrix().allFinite(); }
+bool finite(const Eigen::Isometry3d& t) {
+  return t.matrix().allFinite();
+}
 
 Eigen::Isometry3d to_iso(const urdf::Pose& p) {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   t.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
   Eigen::Quaterniond q(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z);
-  if (q.coeffs().allFinite() && q.norm() > 0) t.linear() = q.normalized().toRotationMatrix();
-  else t.linear() = Eigen::Matrix3d::Constant(std::nan(""));  // caught by the finiteness check
+  if (q.coeffs().allFinite() && q.norm() > 0)
+    t.linear() = q.normalized().toRotationMatrix();
+  else
+    t.linear() = Eigen::Matrix3d::Constant(std::nan(""));  // caught by the finiteness check
   return t;
 }
 
@@ -94,6 +101,28 @@ bool positive_definite(const Eigen::Matrix3d& inertia) {
   return l.minCoeff() > 1e-12 * std::max(1.0, l.maxCoeff());
 }
 
+// urdfdom reads some numbers leniently ("nan" as a mass becomes 0): check every numeric
+// attribute's tokens ourselves before it sees them.
+void check_numbers(const std::string& xml, const std::filesystem::path& file) {
+  static const std::regex attr(
+      R"re(\b(xyz|rpy|value|i[xyz][xyz]|size|radius|length|lower|upper|effort|velocity|damping|friction|rgba|scale)\s*=\s*("([^"]*)"|'([^']*)'))re");
+  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), attr); it != std::sregex_iterator();
+       ++it) {
+    const std::string value = (*it)[3].matched ? (*it)[3].str() : (*it)[4].str();
+    std::istringstream tokens(value);
+    std::string tok;
+    while (tokens >> tok) {
+      char* end = nullptr;
+      const double v = std::strtod(tok.c_str(), &end);
+      if (end == tok.c_str() || *end != '\0' || !std::isfinite(v)) {
+        const auto line = 1 + std::count(xml.begin(), xml.begin() + it->position(), '\n');
+        fail(file, "line " + std::to_string(line) + ": " + (*it)[1].str() + "=\"" + value +
+                       "\": expected finite numbers");
+      }
+    }
+  }
+}
+
 }  // namespace
 
 int UrdfModel::link_index(const std::string& n) const {
@@ -120,6 +149,7 @@ UrdfModel load_urdf(const std::filesystem::path& file) {
   std::stringstream buf;
   buf << in.rdbuf();
   const std::string xml = buf.str();
+  check_numbers(xml, file);
 
   urdf::ModelInterfaceSharedPtr parsed;
   std::string messages;
@@ -197,10 +227,18 @@ UrdfModel load_urdf(const std::filesystem::path& file) {
       joint.parent = index;
       const std::string jwhere = "joint '" + j.name + "'";
       switch (j.type) {
-        case urdf::Joint::FIXED: joint.type = UrdfJoint::Type::Fixed; break;
-        case urdf::Joint::CONTINUOUS: joint.type = UrdfJoint::Type::Continuous; break;
-        case urdf::Joint::REVOLUTE: joint.type = UrdfJoint::Type::Revolute; break;
-        case urdf::Joint::PRISMATIC: joint.type = UrdfJoint::Type::Prismatic; break;
+        case urdf::Joint::FIXED:
+          joint.type = UrdfJoint::Type::Fixed;
+          break;
+        case urdf::Joint::CONTINUOUS:
+          joint.type = UrdfJoint::Type::Continuous;
+          break;
+        case urdf::Joint::REVOLUTE:
+          joint.type = UrdfJoint::Type::Revolute;
+          break;
+        case urdf::Joint::PRISMATIC:
+          joint.type = UrdfJoint::Type::Prismatic;
+          break;
         default:
           fail(file, jwhere + ": unsupported joint type (fixed, continuous, revolute, prismatic)");
       }
@@ -222,8 +260,8 @@ UrdfModel load_urdf(const std::filesystem::path& file) {
       if (j.dynamics) {
         joint.damping = j.dynamics->damping;
         joint.friction = j.dynamics->friction;
-        if (!std::isfinite(joint.damping) || !std::isfinite(joint.friction) ||
-            joint.damping < 0 || joint.friction < 0)
+        if (!std::isfinite(joint.damping) || !std::isfinite(joint.friction) || joint.damping < 0 ||
+            joint.friction < 0)
           fail(file, jwhere + ": dynamics damping and friction must be finite and >= 0");
       }
       const int jindex = static_cast<int>(model.joints.size());
@@ -243,8 +281,12 @@ UrdfModel load_urdf(const std::filesystem::path& file) {
 
 namespace {
 
-btVector3 bt(const Eigen::Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
-Eigen::Vector3d eig(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
+btVector3 bt(const Eigen::Vector3d& v) {
+  return btVector3(v.x(), v.y(), v.z());
+}
+Eigen::Vector3d eig(const btVector3& v) {
+  return Eigen::Vector3d(v.x(), v.y(), v.z());
+}
 
 btQuaternion bt_quat(const Eigen::Matrix3d& r) {
   Eigen::Quaterniond q(r);
@@ -271,15 +313,16 @@ struct Body {
   int parent_body = -1;  // -1 for the base
   int joint = -1;        // URDF joint into root_link, -1 for the base
   double mass = 0;
-  Eigen::Isometry3d com = Eigen::Isometry3d::Identity();  // principal inertial frame, root-link frame
-  Eigen::Vector3d principal = Eigen::Vector3d::Zero();    // principal moments, kg m^2
+  Eigen::Isometry3d com =
+      Eigen::Isometry3d::Identity();                    // principal inertial frame, root-link frame
+  Eigen::Vector3d principal = Eigen::Vector3d::Zero();  // principal moments, kg m^2
 };
 
 struct UrdfMultiBody::Impl {
-  std::vector<Body> bodies;             // bodies[0] is the base; Bullet link = index - 1
-  std::vector<int> link_body;           // URDF link -> body
+  std::vector<Body> bodies;                     // bodies[0] is the base; Bullet link = index - 1
+  std::vector<int> link_body;                   // URDF link -> body
   std::vector<Eigen::Isometry3d> link_in_body;  // URDF link frame in its body's root-link frame
-  std::vector<int> joint_bullet;        // URDF joint -> Bullet link, -1 if fixed
+  std::vector<int> joint_bullet;                // URDF joint -> Bullet link, -1 if fixed
   std::vector<std::unique_ptr<btCollisionShape>> shapes;
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
   std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints;
@@ -462,8 +505,10 @@ UrdfMultiBody::UrdfMultiBody(World& world, UrdfModel model, const MultiBodyOptio
     col->setRestitution(0);
     world_.bullet().addCollisionObject(col.get(), btBroadphaseProxy::DefaultFilter,
                                        btBroadphaseProxy::AllFilter);
-    if (link < 0) body_->setBaseCollider(col.get());
-    else body_->getLink(link).m_collider = col.get();
+    if (link < 0)
+      body_->setBaseCollider(col.get());
+    else
+      body_->getLink(link).m_collider = col.get();
     im.colliders.push_back(std::move(col));
     im.shapes.push_back(std::move(compounds[bi]));
   }
@@ -501,7 +546,7 @@ UrdfMultiBody::UrdfMultiBody(World& world, UrdfModel model, const MultiBodyOptio
 
 UrdfMultiBody::~UrdfMultiBody() {
   Impl& im = *impl_;
-  if (im.hook >= 0) world_.remove_pre_step(im.hook);
+  if (im.hook >= 0) world_.remove_hook(im.hook);
   for (auto& c : im.constraints) world_.bullet().removeMultiBodyConstraint(c.get());
   for (auto& c : im.colliders) world_.bullet().removeCollisionObject(c.get());
   world_.bullet().removeMultiBody(body_);
@@ -557,7 +602,9 @@ Eigen::Vector3d UrdfMultiBody::base_linear_velocity() const {
   return eig(body_->getBaseVel()) + eig(body_->getBaseOmega()).cross(origin - com.translation());
 }
 
-Eigen::Vector3d UrdfMultiBody::base_angular_velocity() const { return eig(body_->getBaseOmega()); }
+Eigen::Vector3d UrdfMultiBody::base_angular_velocity() const {
+  return eig(body_->getBaseOmega());
+}
 
 std::vector<UrdfMultiBody::PlacedVisual> UrdfMultiBody::visuals() const {
   const Impl& im = *impl_;

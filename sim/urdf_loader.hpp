@@ -78,14 +78,15 @@ UrdfModel load_urdf(const std::filesystem::path& file);
 struct MultiBodyOptions {
   Eigen::Isometry3d base_pose = Eigen::Isometry3d::Identity();  // root link frame in the world
   bool fixed_base = false;
-  double friction = 1.0;           // each collider's coefficient (Bullet multiplies the floor's)
-  double rolling_friction = 0.0;   // m; see FloorParams
-  double spinning_friction = 0.0;  // m
+  double friction = 1.0;            // each collider's coefficient (Bullet multiplies the floor's)
+  double rolling_friction = 0.0;    // m; see FloorParams
+  double spinning_friction = 0.0;   // m
   double collision_margin = 0.001;  // m, Bullet's shape margin for boxes and cylinders
   // Cylinders spinning about their own axis on a continuous or revolute joint are wheels: give
   // them a round tyre cross-section (margin = half width) so the contact stays in the mid-plane.
   bool round_tyres = true;
-  std::map<std::string, double> joint_friction;  // N m or N, by joint; overrides <dynamics friction>
+  // N m or N by joint name (Coulomb); overrides the URDF's <dynamics friction>.
+  std::map<std::string, double> joint_friction;
   std::map<std::string, double> joint_armature;  // kg m^2 (or kg) added about the joint axis
 };
 
@@ -104,8 +105,8 @@ class UrdfMultiBody {
   double mass() const;  // kg, as Bullet holds it (merged bodies, armature excluded)
 
   // Movable joints by URDF joint index; throw for a fixed joint or a bad index.
-  double joint_position(int joint) const;  // rad or m
-  double joint_velocity(int joint) const;  // rad/s or m/s
+  double joint_position(int joint) const;           // rad or m
+  double joint_velocity(int joint) const;           // rad/s or m/s
   void add_joint_torque(int joint, double effort);  // N m or N, for the coming step only
   void set_joint_state(int joint, double position, double velocity);  // teleport (tests, reset)
   int bullet_link(int joint) const;  // btMultiBody link index driven by the joint

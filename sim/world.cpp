@@ -11,8 +11,22 @@
 
 namespace tracklab {
 
+namespace {
+
+// Bullet's default pools (4096 manifolds and algorithms) are zeroed at construction, which costs
+// more than a second of simulation; a few robots need a few dozen, and the pools fall back to the
+// heap when full.
+btDefaultCollisionConstructionInfo small_pools() {
+  btDefaultCollisionConstructionInfo info;
+  info.m_defaultMaxPersistentManifoldPoolSize = 256;
+  info.m_defaultMaxCollisionAlgorithmPoolSize = 256;
+  return info;
+}
+
+}  // namespace
+
 struct World::Bullet {
-  btDefaultCollisionConfiguration config;
+  btDefaultCollisionConfiguration config{small_pools()};
   btCollisionDispatcher dispatcher{&config};
   btDbvtBroadphase broadphase;
   btMultiBodyConstraintSolver solver;
@@ -69,21 +83,27 @@ World::~World() {
 }
 
 void World::step() {
-  for (auto& [id, hook] : hooks_) hook(steps_);
+  for (auto& [id, hook] : pre_) hook(steps_);
   // maxSubSteps = 0: exactly one step of dt, no accumulator in floating time.
   dynamics_->stepSimulation(params_.dt, 0);
   ++steps_;
+  for (auto& [id, hook] : post_) hook(steps_);
 }
 
-int World::add_pre_step(PreStep hook) {
-  hooks_.emplace_back(next_hook_id_, std::move(hook));
+int World::add_pre_step(Hook hook) {
+  pre_.emplace_back(next_hook_id_, std::move(hook));
   return next_hook_id_++;
 }
 
-void World::remove_pre_step(int id) {
-  hooks_.erase(std::remove_if(hooks_.begin(), hooks_.end(),
-                              [id](const auto& h) { return h.first == id; }),
-               hooks_.end());
+int World::add_post_step(Hook hook) {
+  post_.emplace_back(next_hook_id_, std::move(hook));
+  return next_hook_id_++;
+}
+
+void World::remove_hook(int id) {
+  for (auto* v : {&pre_, &post_})
+    v->erase(std::remove_if(v->begin(), v->end(), [id](const auto& h) { return h.first == id; }),
+             v->end());
 }
 
 }  // namespace tracklab

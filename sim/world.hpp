@@ -15,16 +15,18 @@ namespace tracklab {
 
 // The floor's contact material. Bullet multiplies it by each link's own coefficient.
 struct FloorParams {
-  double friction = 0.9;          // Coulomb coefficient (rubber on sealed concrete ~0.8-1.0)
-  double rolling_friction = 0.0;  // m, lever arm of the rolling-resistance torque per newton
+  double friction = 0.9;           // Coulomb coefficient (rubber on sealed concrete ~0.8-1.0)
+  double rolling_friction = 0.0;   // m, lever arm of the rolling-resistance torque per newton
   double spinning_friction = 0.0;  // m, same for torsion about the contact normal
 };
 
 struct WorldParams {
-  double dt = 1e-3;  // s, fixed physics step (1 kHz)
+  double dt = 1e-3;                      // s, fixed physics step (1 kHz)
   Eigen::Vector3d gravity{0, 0, -9.81};  // m/s^2
   FloorParams floor;
-  int solver_iterations = 10;  // sequential-impulse sweeps per step
+  // Sequential-impulse sweeps per step. At 5 the tyres' friction rows no longer converge: odometry
+  // drift over 10 m grows from 1 mm to 22 mm (sim_physics_drive_test); 10 costs ~10 % more.
+  int solver_iterations = 10;
 };
 
 class World {
@@ -34,17 +36,19 @@ class World {
   World(const World&) = delete;
   World& operator=(const World&) = delete;
 
-  // Advances one fixed step: runs the pre-step hooks in registration order, then Bullet.
+  // Advances one fixed step: the pre-step hooks in registration order, Bullet, the post-step hooks.
   void step();
   std::int64_t steps() const { return steps_; }  // physics steps taken so far
   double time() const { return static_cast<double>(steps_) * params_.dt; }  // s, steps x dt
   double dt() const { return params_.dt; }
   const WorldParams& params() const { return params_; }
 
-  // A hook called before every step with the index of the step about to run (0, 1, ...).
-  using PreStep = std::function<void(std::int64_t step)>;
-  int add_pre_step(PreStep hook);  // returns an id for remove_pre_step
-  void remove_pre_step(int id);
+  // Hooks get the step index: before a step, of the step about to run (0, 1, ...); after it, the
+  // number of steps taken (1, 2, ...), so time() is then the end of the step.
+  using Hook = std::function<void(std::int64_t step)>;
+  int add_pre_step(Hook hook);   // actuators: torques for the coming step; returns an id
+  int add_post_step(Hook hook);  // sensors and controllers that sample the new state
+  void remove_hook(int id);
 
   btMultiBodyDynamicsWorld& bullet() { return *dynamics_; }
 
@@ -54,7 +58,7 @@ class World {
   std::unique_ptr<Bullet> bt_;
   btMultiBodyDynamicsWorld* dynamics_ = nullptr;
   std::int64_t steps_ = 0;
-  std::vector<std::pair<int, PreStep>> hooks_;
+  std::vector<std::pair<int, Hook>> pre_, post_;
   int next_hook_id_ = 0;
 };
 

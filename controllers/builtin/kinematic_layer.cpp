@@ -11,7 +11,9 @@ double wrap_to_pi(double a) {
   return r <= -std::numbers::pi ? r + 2 * std::numbers::pi : r;
 }
 
-double saturate(double x, double limit) { return std::clamp(x, -limit, limit); }
+double saturate(double x, double limit) {
+  return std::clamp(x, -limit, limit);
+}
 
 double Predictor::push(double value, Estimate estimate) {
   if (angle_ && count_ > 0) value = h_[0] + wrap_to_pi(value - h_[0]);
@@ -25,8 +27,7 @@ double Predictor::push(double value, Estimate estimate) {
   return x0;
 }
 
-void KinematicLayer::configure(const KinematicGains& gains, double T, double v_max,
-                               double w_max) {
+void KinematicLayer::configure(const KinematicGains& gains, double T, double v_max, double w_max) {
   gains_ = gains;
   T_ = T;
   v_max_ = v_max;

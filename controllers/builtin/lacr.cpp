@@ -8,22 +8,41 @@ namespace tracklab::builtin {
 namespace {
 
 enum Param {
-  kX, kY, kTheta, kEstimate, k1, k2, k3, k4, kRefEstimate,
-  kKv, kTauV, kT0V, kKw, kTauW, kT0W, kCount
+  kX,
+  kY,
+  kTheta,
+  kEstimate,
+  k1,
+  k2,
+  k3,
+  k4,
+  kRefEstimate,
+  kKv,
+  kTauV,
+  kT0V,
+  kKw,
+  kTauW,
+  kT0W,
+  kCount
 };
 
+// Defaults chosen closed-loop on the design model (tests/controllers/ctl_closed_loop_test.cpp).
+// The inner angular loop feeds back the measured acceleration (K_Aw/K_Bw = t0 + tau = 0.47 s),
+// which with the real 0.32 s dead time leaves little phase margin: k_theta = 0.95 keeps the
+// angular references slow, and k3 = 0.7, k4 = 0.3 sit inside a broad well-behaved region
+// (k3 <= 0.4 or k4 >= 0.5 limit-cycle). k1 = 0.5, k2 = 0.3 for the linear channel likewise.
 constexpr tl_param_info kParams[kCount] = {
-    unit_gain("k_x", 0.8, "fraction of the x position error kept after one period"),
-    unit_gain("k_y", 0.8, "fraction of the y position error kept after one period"),
-    unit_gain("k_theta", 0.5, "fraction of the heading error kept after one period"),
+    unit_gain("k_x", 0.9, "fraction of the x position error kept after one period"),
+    unit_gain("k_y", 0.9, "fraction of the y position error kept after one period"),
+    unit_gain("k_theta", 0.95, "fraction of the heading error kept after one period"),
     theta_ez_estimate_param(),
-    unit_gain("k1", 0.8, "fraction of the linear speed error e1 kept after one period"),
-    unit_gain("k2", 0.8, "fraction of the linear acceleration error e2 kept after one period"),
-    unit_gain("k3", 0.8, "fraction of the angular speed error e3 kept after one period"),
-    unit_gain("k4", 0.8, "fraction of the angular acceleration error e4 kept after one period"),
+    unit_gain("k1", 0.5, "fraction of the linear speed error e1 kept after one period"),
+    unit_gain("k2", 0.3, "fraction of the linear acceleration error e2 kept after one period"),
+    unit_gain("k3", 0.7, "fraction of the angular speed error e3 kept after one period"),
+    unit_gain("k4", 0.3, "fraction of the angular acceleration error e4 kept after one period"),
     {"ref_estimate", 0, 0, 2, "1",
-     "estimate of x1ez..x4ez(n+1): paper eq. 16 (hold), 17 (linear) or 18 (quadratic)",
-     "16|17|18", 0},
+     "estimate of x1ez..x4ez(n+1): paper eq. 16 (hold), 17 (linear) or 18 (quadratic)", "16|17|18",
+     0},
     model_param("k_v", 1.0, "1", "linear channel FOPDT gain"),
     model_param("tau_v", 0.5, "s", "linear channel FOPDT time constant"),
     model_param("t0_v", 0.22, "s", "linear channel FOPDT dead time"),
@@ -69,11 +88,10 @@ class Lacr {
   void configure(const tl_controller_config& c) {
     check_config(c);
     const double* p = c.params;
-    layer_.configure({p[kX], p[kY], p[kTheta], to_estimate(p[kEstimate])}, c.T, c.v_max,
-                     c.w_max);
+    layer_.configure({p[kX], p[kY], p[kTheta], to_estimate(p[kEstimate])}, c.T, c.v_max, c.w_max);
     // e^(-t0 s) ~ 1/(t0 s + 1): K_A = (t0 + tau)/(t0 tau), K_B = 1/(t0 tau), eqs. 23-24.
-    linear_.configure((p[kT0V] + p[kTauV]) / (p[kT0V] * p[kTauV]), 1 / (p[kT0V] * p[kTauV]),
-                      p[kKv], p[k1], p[k2]);
+    linear_.configure((p[kT0V] + p[kTauV]) / (p[kT0V] * p[kTauV]), 1 / (p[kT0V] * p[kTauV]), p[kKv],
+                      p[k1], p[k2]);
     angular_.configure((p[kT0W] + p[kTauW]) / (p[kT0W] * p[kTauW]), 1 / (p[kT0W] * p[kTauW]),
                        p[kKw], p[k3], p[k4]);
     ref_estimate_ = to_estimate(p[kRefEstimate]);

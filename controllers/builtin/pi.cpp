@@ -14,8 +14,22 @@ namespace tracklab::builtin {
 namespace {
 
 enum Param {
-  kX, kY, kTheta, kEstimate, kRule, kKpV, kTiV, kKpW, kTiW,
-  kKv, kTauV, kT0V, kKw, kTauW, kT0W, kCount
+  kX,
+  kY,
+  kTheta,
+  kEstimate,
+  kRule,
+  kKpV,
+  kTiV,
+  kKpW,
+  kTiW,
+  kKv,
+  kTauV,
+  kT0V,
+  kKw,
+  kTauW,
+  kT0W,
+  kCount
 };
 enum Rule { kZn = 0, kSimc = 1, kExplicit = 2 };
 
@@ -23,10 +37,13 @@ constexpr tl_param_info explicit_gain(const char* name, const char* unit, const 
   return {name, 0, 0, 1000, unit, help, nullptr, 0};
 }
 
+// Defaults chosen closed-loop on the design model (tests/controllers/ctl_closed_loop_test.cpp):
+// the ZN angular PI (K_p 0.42) is slower than the LACr's inversion, so the heading layer asks a
+// little harder (k_theta = 0.9) to keep position errors comparable.
 constexpr tl_param_info kParams[kCount] = {
-    unit_gain("k_x", 0.8, "fraction of the x position error kept after one period"),
-    unit_gain("k_y", 0.8, "fraction of the y position error kept after one period"),
-    unit_gain("k_theta", 0.5, "fraction of the heading error kept after one period"),
+    unit_gain("k_x", 0.9, "fraction of the x position error kept after one period"),
+    unit_gain("k_y", 0.9, "fraction of the y position error kept after one period"),
+    unit_gain("k_theta", 0.9, "fraction of the heading error kept after one period"),
     theta_ez_estimate_param(),
     {"rule", 0, 0, 2, "1",
      "PI tuning on the FOPDT models: zn (Ziegler-Nichols reaction curve), simc, or explicit",
@@ -77,9 +94,9 @@ class PiController {
   void configure(const tl_controller_config& c) {
     check_config(c);
     const double* p = c.params;
-    layer_.configure({p[kX], p[kY], p[kTheta],
-                      static_cast<Estimate>(static_cast<int>(p[kEstimate]))},
-                     c.T, c.v_max, c.w_max);
+    layer_.configure(
+        {p[kX], p[kY], p[kTheta], static_cast<Estimate>(static_cast<int>(p[kEstimate]))}, c.T,
+        c.v_max, c.w_max);
     const int rule = static_cast<int>(p[kRule]);
     if (rule == kExplicit) {
       for (int i : {kKpV, kTiV, kKpW, kTiW})

@@ -19,9 +19,14 @@ constexpr tl_param_info unit_gain(const char* name, double default_value, const 
 
 // Paper Remark 1's estimates of theta_ez(n+1), by equation number.
 constexpr tl_param_info theta_ez_estimate_param() {
-  return {"theta_ez_estimate", 0, 0, 2, "1",
+  return {"theta_ez_estimate",
+          0,
+          0,
+          2,
+          "1",
           "estimate of theta_ez(n+1): paper eq. 16 (hold), 17 (linear) or 18 (quadratic)",
-          "16|17|18", 0};
+          "16|17|18",
+          0};
 }
 
 // One FOPDT model parameter; names and the paper's values (shared/docs/controllers.md section 3).
@@ -62,8 +67,16 @@ struct PluginGlue {
 
   static constexpr tl_controller_plugin table(const char* name, const char* summary,
                                               size_t n_params, const tl_param_info* params) {
-    return {TRACKLAB_CONTROLLER_ABI_VERSION, name, summary, n_params, params, create, destroy,
-            configure, reset, compute};
+    return {TRACKLAB_CONTROLLER_ABI_VERSION,
+            name,
+            summary,
+            n_params,
+            params,
+            create,
+            destroy,
+            configure,
+            reset,
+            compute};
   }
 
  private:

@@ -48,12 +48,12 @@ typedef struct tl_controller_config {
 
 /* What the controller sees each period: what the real robot would report, and the reference. */
 typedef struct tl_controller_input {
-  uint64_t n;                          /* period index, 0 at the first compute after reset */
-  double t;                            /* s, n*T */
-  double x_ref[TRACKLAB_REF_HORIZON];  /* m, reference at t + k*T */
-  double y_ref[TRACKLAB_REF_HORIZON];  /* m */
-  double x, y, theta;                  /* measured pose: m, m, rad */
-  double v, w;                         /* measured speeds: m/s, rad/s */
+  uint64_t n;                         /* period index, 0 at the first compute after reset */
+  double t;                           /* s, n*T */
+  double x_ref[TRACKLAB_REF_HORIZON]; /* m, reference at t + k*T */
+  double y_ref[TRACKLAB_REF_HORIZON]; /* m */
+  double x, y, theta;                 /* measured pose: m, m, rad */
+  double v, w;                        /* measured speeds: m/s, rad/s */
 } tl_controller_input;
 
 typedef struct tl_controller_output {

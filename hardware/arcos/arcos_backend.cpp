@@ -25,11 +25,13 @@ constexpr double kFallbackWMax = 0.8726646259;  // rad/s, 50 deg/s
 }  // namespace
 
 ArcosBackend::ArcosBackend(ArcosOptions options) : opt_(std::move(options)) {
-  if (!opt_.print) opt_.print = [](const std::string& s) { std::fprintf(stderr, "arcos: %s\n", s.c_str()); };
+  if (!opt_.print)
+    opt_.print = [](const std::string& s) { std::fprintf(stderr, "arcos: %s\n", s.c_str()); };
   if (!(opt_.report_timeout > 0)) throw std::invalid_argument("report timeout must be > 0 s");
   if (opt_.dry_run) {
     identity_ = {"dry-run", "Pioneer", "p3dx-sh"};
-    limits_ = {opt_.v_max > 0 ? opt_.v_max : kFallbackVMax, opt_.w_max > 0 ? opt_.w_max : kFallbackWMax};
+    limits_ = {opt_.v_max > 0 ? opt_.v_max : kFallbackVMax,
+               opt_.w_max > 0 ? opt_.w_max : kFallbackWMax};
     opt_.print("dry run: nothing is opened; limits v_max=" + std::to_string(limits_.v_max) +
                " m/s w_max=" + std::to_string(limits_.w_max) + " rad/s");
     send(command(cmd::kSync0));
@@ -47,13 +49,16 @@ ArcosBackend::ArcosBackend(ArcosOptions options) : opt_(std::move(options)) {
 
 ArcosBackend::ArcosBackend(std::unique_ptr<Transport> transport, ArcosOptions options)
     : opt_(std::move(options)), io_(std::move(transport)) {
-  if (!opt_.print) opt_.print = [](const std::string& s) { std::fprintf(stderr, "arcos: %s\n", s.c_str()); };
+  if (!opt_.print)
+    opt_.print = [](const std::string& s) { std::fprintf(stderr, "arcos: %s\n", s.c_str()); };
   if (!io_) throw std::invalid_argument("ArcosBackend: no transport");
   opt_.dry_run = false;
   handshake();
 }
 
-ArcosBackend::~ArcosBackend() { stop(); }
+ArcosBackend::~ArcosBackend() {
+  stop();
+}
 
 std::string ArcosBackend::name() const {
   return "arcos:" + identity_.name + "(" + identity_.robot_class + "/" + identity_.subclass + ")";
@@ -107,7 +112,10 @@ std::optional<Packet> ArcosBackend::receive(clock::time_point deadline) {
     try {
       n = io_->read(buf, std::max(left, milliseconds(1)));
     } catch (const TransportError& e) {
-      fail(std::string("lost the robot: ") + e.what());
+      fail(std::string(handshaking_ ? "the robot closed the connection during the handshake (is "
+                                      "another client connected?): "
+                                    : "lost the robot: ") +
+           e.what());
     }
     if (n == 0 && clock::now() >= deadline) return std::nullopt;
     rx_.feed(std::span(buf, n));
@@ -121,6 +129,7 @@ void ArcosBackend::fail(const std::string& why) {
 
 void ArcosBackend::handshake() {
   const std::string where = io_->description();
+  handshaking_ = true;
   int attempt = 0;
   for (;;) {
     if (attempt++ >= opt_.handshake_attempts)
@@ -160,6 +169,7 @@ void ArcosBackend::handshake() {
     if (ok) break;
     rx_.reset();
   }
+  handshaking_ = false;
   distance_factor_ = units::distance_factor_mm(identity_.subclass);
   opt_.print("connected to " + identity_.name + " (" + identity_.robot_class + " " +
              identity_.subclass + ") on " + where);
@@ -216,7 +226,8 @@ void ArcosBackend::handshake() {
     auto deadline = clock::now() + seconds(opt_.report_timeout);
     for (;;) {
       auto p = receive(deadline);
-      if (!p) fail("no motor report within " + std::to_string(opt_.report_timeout) + " s after OPEN");
+      if (!p)
+        fail("no motor report within " + std::to_string(opt_.report_timeout) + " s after OPEN");
       if (decode_motor_report(*p)) break;
     }
   }
@@ -258,9 +269,8 @@ void ArcosBackend::take_report(const MotorReport& m) {
   r.v_left = units::wheel_from_wire(m.vel_left);
   r.v_right = units::wheel_from_wire(m.vel_right);
   r.twist.v = (r.v_left + r.v_right) / 2;
-  r.twist.w = m.extras.count >= 8
-                  ? units::rotvel_from_wire(m.extras.rotvel)
-                  : (m.vel_right - m.vel_left) / 2.0 * units::kDiffConvFactor;
+  r.twist.w = m.extras.count >= 8 ? units::rotvel_from_wire(m.extras.rotvel)
+                                  : (m.vel_right - m.vel_left) / 2.0 * units::kDiffConvFactor;
   r.battery = m.extras.count >= 6 && m.extras.battery_x10 > 0
                   ? units::battery_from_wire(m.extras.battery_x10)
                   : units::battery_from_wire(m.battery);
@@ -289,7 +299,8 @@ void ArcosBackend::advance(double period) {
   }
   wrote_this_period_ = false;
   // The period is measured in report cycles: the robot's clock, not ours.
-  auto cycles = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(period / sip_cycle_)));
+  auto cycles =
+      std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(period / sip_cycle_)));
   const std::uint64_t target = sip_count_ + cycles;
   if (opt_.dry_run) {
     sip_count_ = target;

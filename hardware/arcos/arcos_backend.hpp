@@ -56,11 +56,11 @@ class ArcosBackend : public Backend {
   void stop() noexcept override;  // VEL 0, RVEL 0, ENABLE 0, CLOSE; idempotent
 
   struct Stats {
-    std::uint64_t reports = 0;         // SIPs decoded
-    std::uint64_t other_packets = 0;   // valid packets that were not SIPs
-    std::uint64_t bad_reports = 0;     // SIP type, undecodable body
-    Receiver::Stats rx;                // bad checksums, bad COUNTs, dropped bytes
-    std::uint64_t sent = 0;            // packets sent (or printed in a dry run)
+    std::uint64_t reports = 0;        // SIPs decoded
+    std::uint64_t other_packets = 0;  // valid packets that were not SIPs
+    std::uint64_t bad_reports = 0;    // SIP type, undecodable body
+    Receiver::Stats rx;               // bad checksums, bad COUNTs, dropped bytes
+    std::uint64_t sent = 0;           // packets sent (or printed in a dry run)
   };
   Stats stats() const;
   const ConfigPacket& config() const { return config_; }
@@ -92,6 +92,7 @@ class ArcosBackend : public Backend {
   bool wrote_this_period_ = false;
   double last_pulse_ = -1e9;
   bool stopped_ = false;
+  bool handshaking_ = false;
 };
 
 }  // namespace tracklab::arcos

@@ -77,10 +77,9 @@ std::optional<MotorReport> decode_motor_report(const Packet& p) {
     ++e.count;
     return true;
   };
-  take8(e.grip_state) && take8(e.anport) && take8(e.analog) && take8(e.digin) &&
-      take8(e.digout) && take16(e.battery_x10) && take8(e.charge_state) && take16(e.rotvel) &&
-      take16(e.fault_flags) && take16(e.latvel) && take8(e.temperature) &&
-      take8(e.state_of_charge);
+  take8(e.grip_state) && take8(e.anport) && take8(e.analog) && take8(e.digin) && take8(e.digout) &&
+      take16(e.battery_x10) && take8(e.charge_state) && take16(e.rotvel) && take16(e.fault_flags) &&
+      take16(e.latvel) && take8(e.temperature) && take8(e.state_of_charge);
   return r;
 }
 
@@ -252,7 +251,8 @@ std::string describe_report(const Packet& p) {
     std::snprintf(buf, sizeof buf, "ENCODER left=%d right=%d", e->left, e->right);
     return buf;
   }
-  if (auto id = decode_identity(p)) return "SYNC2 " + id->name + " " + id->robot_class + " " + id->subclass;
+  if (auto id = decode_identity(p))
+    return "SYNC2 " + id->name + " " + id->robot_class + " " + id->subclass;
   std::snprintf(buf, sizeof buf, "packet type 0x%02x, %zu data bytes", p.id(), p.data().size());
   return buf;
 }

@@ -25,7 +25,7 @@ struct SipExtras {
   std::int16_t rotvel = 0;  // 0.1 deg/s
   std::uint16_t fault_flags = 0;
   std::int16_t latvel = 0;
-  std::int8_t temperature = -127;  // deg C, -127 = none
+  std::int8_t temperature = -127;    // deg C, -127 = none
   std::uint8_t state_of_charge = 0;  // %
 };
 
@@ -36,15 +36,15 @@ struct SonarReading {
 
 // Standard motor report, raw wire values (units.hpp converts).
 struct MotorReport {
-  bool moving = false;        // type 0x33 rather than 0x32
-  std::uint16_t x = 0, y = 0;  // 15-bit position counters
-  std::int16_t th = 0;        // angle units
+  bool moving = false;                       // type 0x33 rather than 0x32
+  std::uint16_t x = 0, y = 0;                // 15-bit position counters
+  std::int16_t th = 0;                       // angle units
   std::int16_t vel_left = 0, vel_right = 0;  // mm/s
-  std::uint8_t battery = 0;   // 0.1 V
+  std::uint8_t battery = 0;                  // 0.1 V
   std::uint16_t stall_bumpers = 0;
-  std::int16_t control = 0;   // heading set-point, angle units
+  std::int16_t control = 0;  // heading set-point, angle units
   std::uint16_t flags = 0;
-  std::uint8_t compass = 0;   // 2 deg units
+  std::uint8_t compass = 0;  // 2 deg units
   std::vector<SonarReading> sonar;
   SipExtras extras;
 };
@@ -57,8 +57,7 @@ std::optional<MotorReport> decode_motor_report(const Packet& p);
 struct ConfigPacket {
   std::string type = "Pioneer", subtype = "p3dx-sh", serial = "0";
   std::uint8_t reserved = 0;
-  std::uint16_t rot_vel_top = 0, trans_vel_top = 0, rot_acc_top = 0, trans_acc_top = 0,
-                pwm_max = 0;
+  std::uint16_t rot_vel_top = 0, trans_vel_top = 0, rot_acc_top = 0, trans_acc_top = 0, pwm_max = 0;
   std::string name = "tracklab";
   std::uint8_t sip_cycle = 100, host_baud = 0, aux1_baud = 0;
   std::uint16_t has_gripper = 0, front_sonar = 0;

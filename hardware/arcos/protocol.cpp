@@ -39,23 +39,26 @@ std::vector<std::uint8_t> frame(std::uint8_t id, std::span<const std::uint8_t> d
   return out;
 }
 
-std::vector<std::uint8_t> frame(const Packet& p) { return frame(p.id(), p.data()); }
+std::vector<std::uint8_t> frame(const Packet& p) {
+  return frame(p.id(), p.data());
+}
 
-std::vector<std::uint8_t> command(std::uint8_t id) { return frame(id); }
+std::vector<std::uint8_t> command(std::uint8_t id) {
+  return frame(id);
+}
 
 std::vector<std::uint8_t> command(std::uint8_t id, int value) {
   if (value > 65535 || value < -65535)
     throw std::invalid_argument("ARCOS integer argument " + std::to_string(value) +
                                 " is out of range (|v| <= 65535)");
   unsigned mag = static_cast<unsigned>(std::abs(value));
-  std::uint8_t d[3] = {value < 0 ? kArgNegative : kArgPositive, static_cast<std::uint8_t>(mag & 0xFF),
-                       static_cast<std::uint8_t>(mag >> 8)};
+  std::uint8_t d[3] = {value < 0 ? kArgNegative : kArgPositive,
+                       static_cast<std::uint8_t>(mag & 0xFF), static_cast<std::uint8_t>(mag >> 8)};
   return frame(id, d);
 }
 
 std::vector<std::uint8_t> command(std::uint8_t id, std::string_view text) {
-  if (text.size() > kMaxData - 2)
-    throw std::invalid_argument("ARCOS string argument too long");
+  if (text.size() > kMaxData - 2) throw std::invalid_argument("ARCOS string argument too long");
   std::vector<std::uint8_t> d{kArgString, static_cast<std::uint8_t>(text.size())};
   d.insert(d.end(), text.begin(), text.end());
   return frame(id, d);
@@ -203,31 +206,56 @@ std::optional<Packet> Receiver::next() {
 
 std::string command_name(std::uint8_t id) {
   switch (id) {
-    case cmd::kPulse: return "PULSE";
-    case cmd::kOpen: return "OPEN";
-    case cmd::kClose: return "CLOSE";
-    case cmd::kEnable: return "ENABLE";
-    case cmd::kSetA: return "SETA";
-    case cmd::kSetV: return "SETV";
-    case cmd::kSetO: return "SETO";
-    case cmd::kMove: return "MOVE";
-    case cmd::kRotate: return "ROTATE";
-    case cmd::kSetRv: return "SETRV";
-    case cmd::kVel: return "VEL";
-    case cmd::kHead: return "HEAD";
-    case cmd::kDHead: return "DHEAD";
-    case cmd::kConfig: return "CONFIG";
-    case cmd::kEncoder: return "ENCODER";
-    case cmd::kSetRvDir: return "SETRVDIR";
-    case cmd::kRVel: return "RVEL";
-    case cmd::kSetRa: return "SETRA";
-    case cmd::kSonar: return "SONAR";
-    case cmd::kStop: return "STOP";
-    case cmd::kVel2: return "VEL2";
-    case cmd::kHostBaud: return "HOSTBAUD";
-    case cmd::kEStop: return "ESTOP";
-    case cmd::kBatteryInfo: return "BATTERYINFO";
-    default: return "UNKNOWN(" + std::to_string(id) + ")";
+    case cmd::kPulse:
+      return "PULSE";
+    case cmd::kOpen:
+      return "OPEN";
+    case cmd::kClose:
+      return "CLOSE";
+    case cmd::kEnable:
+      return "ENABLE";
+    case cmd::kSetA:
+      return "SETA";
+    case cmd::kSetV:
+      return "SETV";
+    case cmd::kSetO:
+      return "SETO";
+    case cmd::kMove:
+      return "MOVE";
+    case cmd::kRotate:
+      return "ROTATE";
+    case cmd::kSetRv:
+      return "SETRV";
+    case cmd::kVel:
+      return "VEL";
+    case cmd::kHead:
+      return "HEAD";
+    case cmd::kDHead:
+      return "DHEAD";
+    case cmd::kConfig:
+      return "CONFIG";
+    case cmd::kEncoder:
+      return "ENCODER";
+    case cmd::kSetRvDir:
+      return "SETRVDIR";
+    case cmd::kRVel:
+      return "RVEL";
+    case cmd::kSetRa:
+      return "SETRA";
+    case cmd::kSonar:
+      return "SONAR";
+    case cmd::kStop:
+      return "STOP";
+    case cmd::kVel2:
+      return "VEL2";
+    case cmd::kHostBaud:
+      return "HOSTBAUD";
+    case cmd::kEStop:
+      return "ESTOP";
+    case cmd::kBatteryInfo:
+      return "BATTERYINFO";
+    default:
+      return "UNKNOWN(" + std::to_string(id) + ")";
   }
 }
 
@@ -235,7 +263,8 @@ std::string describe_command(const Packet& p) {
   std::string s = command_name(p.id());
   Argument a = parse_argument(p);
   switch (a.kind) {
-    case Argument::Kind::kNone: break;
+    case Argument::Kind::kNone:
+      break;
     case Argument::Kind::kInt:
       if (p.id() == cmd::kVel2) {
         auto [l, r] = split_vel2(a.value);
@@ -244,8 +273,12 @@ std::string describe_command(const Packet& p) {
         s += " " + std::to_string(a.value);
       }
       break;
-    case Argument::Kind::kString: s += " \"" + a.text + "\""; break;
-    case Argument::Kind::kMalformed: s += " <malformed argument>"; break;
+    case Argument::Kind::kString:
+      s += " \"" + a.text + "\"";
+      break;
+    case Argument::Kind::kMalformed:
+      s += " <malformed argument>";
+      break;
   }
   return s;
 }

@@ -14,17 +14,17 @@
 namespace tracklab::arcos {
 
 inline constexpr std::uint8_t kHeader0 = 0xFA, kHeader1 = 0xFB;
-inline constexpr std::size_t kMaxCount = 200;             // COUNT: ID + data + 2 checksum bytes
-inline constexpr std::size_t kMaxData = kMaxCount - 3;    // data bytes after the ID
-inline constexpr std::size_t kMaxFrame = kMaxCount + 3;   // header + COUNT + COUNT bytes
+inline constexpr std::size_t kMaxCount = 200;            // COUNT: ID + data + 2 checksum bytes
+inline constexpr std::size_t kMaxData = kMaxCount - 3;   // data bytes after the ID
+inline constexpr std::size_t kMaxFrame = kMaxCount + 3;  // header + COUNT + COUNT bytes
 
 // Command numbers, client to robot.
 namespace cmd {
-inline constexpr std::uint8_t kPulse = 0, kSync0 = 0, kOpen = 1, kSync1 = 1, kClose = 2,
-                              kSync2 = 2, kEnable = 4, kSetA = 5, kSetV = 6, kSetO = 7, kMove = 8,
-                              kRotate = 9, kSetRv = 10, kVel = 11, kHead = 12, kDHead = 13,
-                              kConfig = 18, kEncoder = 19, kSetRvDir = 20, kRVel = 21, kSetRa = 23,
-                              kSonar = 28, kStop = 29, kVel2 = 32, kHostBaud = 50, kEStop = 55,
+inline constexpr std::uint8_t kPulse = 0, kSync0 = 0, kOpen = 1, kSync1 = 1, kClose = 2, kSync2 = 2,
+                              kEnable = 4, kSetA = 5, kSetV = 6, kSetO = 7, kMove = 8, kRotate = 9,
+                              kSetRv = 10, kVel = 11, kHead = 12, kDHead = 13, kConfig = 18,
+                              kEncoder = 19, kSetRvDir = 20, kRVel = 21, kSetRa = 23, kSonar = 28,
+                              kStop = 29, kVel2 = 32, kHostBaud = 50, kEStop = 55,
                               kBatteryInfo = 62;
 }  // namespace cmd
 
@@ -117,10 +117,10 @@ class Writer {
 class Receiver {
  public:
   struct Stats {
-    std::uint64_t packets = 0;       // delivered
-    std::uint64_t bad_checksum = 0;  // frames rejected by their checksum
-    std::uint64_t bad_count = 0;     // headers with COUNT outside 3..200
-    std::uint64_t dropped_bytes = 0; // bytes that ended up in no delivered packet
+    std::uint64_t packets = 0;        // delivered
+    std::uint64_t bad_checksum = 0;   // frames rejected by their checksum
+    std::uint64_t bad_count = 0;      // headers with COUNT outside 3..200
+    std::uint64_t dropped_bytes = 0;  // bytes that ended up in no delivered packet
   };
   void feed(std::span<const std::uint8_t> bytes);
   std::optional<Packet> next();  // the next complete, valid packet, if any

@@ -14,11 +14,13 @@ namespace tracklab::arcos {
 
 namespace {
 
-double wrap_pi(double a) { return std::remainder(a, 2 * std::numbers::pi); }
+double wrap_pi(double a) {
+  return std::remainder(a, 2 * std::numbers::pi);
+}
 
-constexpr double kHeadingGain = 2.0;        // 1/s: HEAD/DHEAD turn rate per rad of error
-constexpr double kHeadingUpdate = 0.02;     // s between heading-mode set-point updates
-constexpr std::size_t kReadChunk = 4096;    // bytes read per connection per poll
+constexpr double kHeadingGain = 2.0;      // 1/s: HEAD/DHEAD turn rate per rad of error
+constexpr double kHeadingUpdate = 0.02;   // s between heading-mode set-point updates
+constexpr std::size_t kReadChunk = 4096;  // bytes read per connection per poll
 
 }  // namespace
 
@@ -86,7 +88,9 @@ ConfigPacket Session::config() const {
 }
 
 void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) {
-  auto append = [&](const std::vector<std::uint8_t>& b) { out.insert(out.end(), b.begin(), b.end()); };
+  auto append = [&](const std::vector<std::uint8_t>& b) {
+    out.insert(out.end(), b.begin(), b.end());
+  };
   const std::uint8_t id = p.id();
   // The handshake: SYNC0, SYNC1, SYNC2 in order; anything out of sequence starts again.
   if (state_ == State::kSync0 || state_ == State::kSync1 || state_ == State::kSync2) {
@@ -122,7 +126,10 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
     case cmd::kOpen:
       if (state_ != State::kOpen) {
         state_ = State::kOpen;
-        next_report_ = t + caps_.report_period;
+        // Phase-locked to the firmware's own report cycle, so no SIP is older than one step.
+        double last = robot_.report().t;
+        next_report_ = last > t - caps_.report_period && last <= t ? last + caps_.report_period
+                                                                   : t + caps_.report_period;
       }
       robot_.keepalive();
       break;
@@ -250,7 +257,9 @@ void Session::tick(double t, std::vector<std::uint8_t>& out) {
       robot_.command({0, 0});
     } else if (t - last_heading_update_ >= kHeadingUpdate) {
       double err = wrap_pi(heading_target_ - robot_.report().odom.theta);
-      w_ = std::clamp(kHeadingGain * err, -w_max_, w_max_);
+      // The fastest turn that can still brake at RotDecel in time, then proportional near 0.
+      double mag = std::min({w_max_, std::sqrt(rd_ * std::abs(err)), kHeadingGain * std::abs(err)});
+      w_ = std::copysign(mag, err);
       robot_.command({v_, w_});
       last_heading_update_ = t;
     }
@@ -274,8 +283,8 @@ void Session::send_report(double /*t*/, std::vector<std::uint8_t>& out) {
   m.battery = units::battery_to_wire(r.battery);
   m.stall_bumpers = (r.stall_left ? kStallLeft : 0) | (r.stall_right ? kStallRight : 0);
   m.control = heading_mode_ ? units::angle_to_wire(heading_target_) : m.th;
-  m.flags = static_cast<std::uint16_t>((r.motors_enabled ? kFlagMotorsEnabled : 0) |
-                                       sonar_flags_ | (estopped_ ? kFlagEStop : 0));
+  m.flags = static_cast<std::uint16_t>((r.motors_enabled ? kFlagMotorsEnabled : 0) | sonar_flags_ |
+                                       (estopped_ ? kFlagEStop : 0));
   m.extras.count = SipExtras::kAll;
   m.extras.battery_x10 = units::battery_x10_to_wire(r.battery);
   m.extras.rotvel = units::rotvel_to_wire(r.twist.w);
@@ -309,8 +318,10 @@ struct Server::Slot {
   }
 };
 
-Server::Server(ServedWorld& world, ServerOptions options) : world_(world), opt_(std::move(options)) {
-  if (!opt_.log) opt_.log = [](const std::string& s) { std::fprintf(stderr, "serve: %s\n", s.c_str()); };
+Server::Server(ServedWorld& world, ServerOptions options)
+    : world_(world), opt_(std::move(options)) {
+  if (!opt_.log)
+    opt_.log = [](const std::string& s) { std::fprintf(stderr, "serve: %s\n", s.c_str()); };
   if (!(opt_.speed > 0) || !std::isfinite(opt_.speed))
     throw std::invalid_argument("--speed must be a positive number");
   for (std::size_t i = 0; i < world_.robot_count(); ++i) {
@@ -339,8 +350,9 @@ void Server::attach_serial(std::size_t robot, std::unique_ptr<Transport> line) {
   s.serial = true;
   s.conn = std::move(line);
   auto& slot = s;
-  s.session = std::make_unique<Session>(*s.robot, opt_.identity, true,
-                                        [this, &slot](const std::string& m) { opt_.log(slot.name() + ": " + m); });
+  s.session = std::make_unique<Session>(
+      *s.robot, opt_.identity, true,
+      [this, &slot](const std::string& m) { opt_.log(slot.name() + ": " + m); });
   ++s.status.clients;
   s.status.connected = true;
 }
@@ -370,8 +382,9 @@ void Server::drop(Slot& s, const std::string& why, bool bad_input, bool line_dea
     // The line stays: a fresh session waits for the next client's SYNC0.
     if (s.conn && !line_dead) {
       auto& slot = s;
-      s.session = std::make_unique<Session>(*s.robot, opt_.identity, true,
-                                            [this, &slot](const std::string& m) { opt_.log(slot.name() + ": " + m); });
+      s.session = std::make_unique<Session>(
+          *s.robot, opt_.identity, true,
+          [this, &slot](const std::string& m) { opt_.log(slot.name() + ": " + m); });
       return;
     }
   }
@@ -398,17 +411,48 @@ void Server::flush(Slot& s) {
   }
 }
 
+void Server::service(Slot& s) {
+  if (!s.conn) return;
+  std::uint8_t buf[kReadChunk];
+  try {
+    std::size_t n = s.conn->read(buf, std::chrono::milliseconds(0));
+    if (n == 0) return;
+    s.session->receive(std::span(buf, n), world_.time(), s.out);
+  } catch (const TransportError& e) {
+    drop(s, e.what(), false, true);
+    return;
+  }
+  Session& ss = *s.session;
+  if (!ss.drop_reason().empty()) {
+    drop(s, ss.drop_reason(), true, false);
+    return;
+  }
+  if (ss.closed()) {
+    flush(s);
+    drop(s, "client sent CLOSE", false, false);
+    return;
+  }
+  if (std::uint64_t g = ss.garbage_since_last_packet(); g > opt_.garbage_limit) {
+    drop(s, std::to_string(g) + " bytes without a valid packet: not an ARCOS client", true, false);
+    return;
+  }
+  flush(s);
+}
+
 void Server::poll_io(std::chrono::milliseconds wait) {
   std::vector<pollfd> fds;
   std::vector<std::pair<Slot*, bool>> who;  // slot, is-listener
+  // Connections before listeners: a client that just left is noticed before the next one knocks.
+  for (auto& s : slots_) {
+    if (s->conn) {
+      fds.push_back({s->conn->fd(), POLLIN, 0});
+      who.emplace_back(s.get(), false);
+    }
+  }
   for (auto& s : slots_) {
     if (s->listener) {
       fds.push_back({s->listener->fd(), POLLIN, 0});
       who.emplace_back(s.get(), true);
-    }
-    if (s->conn) {
-      fds.push_back({s->conn->fd(), POLLIN, 0});
-      who.emplace_back(s.get(), false);
     }
   }
   int r = ::poll(fds.data(), fds.size(), static_cast<int>(std::max<long long>(0, wait.count())));
@@ -416,44 +460,27 @@ void Server::poll_io(std::chrono::milliseconds wait) {
   for (std::size_t i = 0; i < fds.size(); ++i) {
     if (!fds[i].revents) continue;
     Slot& s = *who[i].first;
-    if (who[i].second) {
-      while (auto c = s.listener->accept()) {
-        if (s.conn) {
-          // One client per robot, as the real serial port: refuse the newcomer, keep the first.
-          ++s.status.refused;
-          opt_.log(s.name() + ": refused " + c->description() + ": a client is already connected");
-          continue;  // closing c on scope exit
-        }
-        opt_.log(s.name() + ": client " + c->description() + " connected");
-        s.conn = std::move(c);
-        auto& slot = s;
-        s.session = std::make_unique<Session>(*s.robot, opt_.identity, false,
-                                              [this, &slot](const std::string& m) { opt_.log(slot.name() + ": " + m); });
-        ++s.status.clients;
+    if (!who[i].second) {
+      service(s);
+      continue;
+    }
+    while (auto c = s.listener->accept()) {
+      // The current client may have just sent CLOSE or hung up: drain what is already here.
+      for (int k = 0; k < 4 && s.conn && !s.serial; ++k) service(s);
+      if (s.conn) {
+        // One client per robot, as the real serial port: refuse the newcomer, keep the first.
+        ++s.status.refused;
+        opt_.log(s.name() + ": refused " + c->description() + ": a client is already connected");
+        continue;  // c closes here
       }
-      continue;
+      opt_.log(s.name() + ": client " + c->description() + " connected");
+      s.conn = std::move(c);
+      auto& slot = s;
+      s.session = std::make_unique<Session>(
+          *s.robot, opt_.identity, false,
+          [this, &slot](const std::string& m) { opt_.log(slot.name() + ": " + m); });
+      ++s.status.clients;
     }
-    if (!s.conn) continue;
-    std::uint8_t buf[kReadChunk];
-    try {
-      std::size_t n = s.conn->read(buf, std::chrono::milliseconds(0));
-      if (n == 0) continue;
-      s.session->receive(std::span(buf, n), world_.time(), s.out);
-    } catch (const TransportError& e) {
-      drop(s, e.what(), false, true);
-      continue;
-    }
-    Session& ss = *s.session;
-    if (ss.closed()) {
-      flush(s);
-      drop(s, "client sent CLOSE", false, false);
-      continue;
-    }
-    if (std::uint64_t g = ss.garbage_since_last_packet(); g > opt_.garbage_limit) {
-      drop(s, std::to_string(g) + " bytes without a valid packet: not an ARCOS client", true, false);
-      continue;
-    }
-    flush(s);
   }
 }
 
@@ -487,7 +514,8 @@ void Server::run(const std::atomic<bool>& stop) {
       sim0 = world_.time();
     }
     double ahead = world_.time() + dt - target;  // sim seconds until the next step is due
-    auto wait = std::chrono::milliseconds(static_cast<long long>(std::clamp(ahead / opt_.speed * 1000, 0.0, 10.0)));
+    auto wait = std::chrono::milliseconds(
+        static_cast<long long>(std::clamp(ahead / opt_.speed * 1000, 0.0, 10.0)));
     poll_io(wait);
   }
 }

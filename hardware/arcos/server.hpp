@@ -100,12 +100,12 @@ class Server {
   void step();
 
   struct RobotStatus {
-    int port = 0;                 // 0 for a serial line
+    int port = 0;  // 0 for a serial line
     bool connected = false;
-    std::uint64_t clients = 0;    // sessions accepted so far
-    std::uint64_t refused = 0;    // second clients turned away
-    std::uint64_t dropped = 0;    // connections dropped for bad input
-    Receiver::Stats rx;           // of the current (or last) session
+    std::uint64_t clients = 0;  // sessions accepted so far
+    std::uint64_t refused = 0;  // second clients turned away
+    std::uint64_t dropped = 0;  // connections dropped for bad input
+    Receiver::Stats rx;         // of the current (or last) session
     Session::Counters counters;
   };
   RobotStatus status(std::size_t robot) const;
@@ -114,6 +114,7 @@ class Server {
   struct Slot;
   void drop(Slot& s, const std::string& why, bool bad_input, bool line_dead);
   void flush(Slot& s);
+  void service(Slot& s);  // reads and handles what a connection sent
   ServedWorld& world_;
   ServerOptions opt_;
   std::vector<std::unique_ptr<Slot>> slots_;

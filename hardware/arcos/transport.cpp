@@ -17,7 +17,9 @@ namespace tracklab::arcos {
 
 namespace {
 
-std::string errno_text(const std::string& what) { return what + ": " + std::strerror(errno); }
+std::string errno_text(const std::string& what) {
+  return what + ": " + std::strerror(errno);
+}
 
 void set_nonblocking(int fd) {
   int fl = ::fcntl(fd, F_GETFL);
@@ -37,12 +39,18 @@ int wait_fd(int fd, short events, std::chrono::milliseconds timeout) {
 
 speed_t speed_constant(int baud) {
   switch (baud) {
-    case 9600: return B9600;
-    case 19200: return B19200;
-    case 38400: return B38400;
-    case 57600: return B57600;
-    case 115200: return B115200;
-    default: throw std::invalid_argument("unsupported serial rate " + std::to_string(baud));
+    case 9600:
+      return B9600;
+    case 19200:
+      return B19200;
+    case 38400:
+      return B38400;
+    case 57600:
+      return B57600;
+    case 115200:
+      return B115200;
+    default:
+      throw std::invalid_argument("unsupported serial rate " + std::to_string(baud));
   }
 }
 
@@ -66,7 +74,9 @@ void configure_serial(int fd, int baud, const std::string& what) {
 Transport::Transport(int fd, std::string what, bool socket)
     : fd_(fd), what_(std::move(what)), socket_(socket) {}
 
-Transport::~Transport() { close(); }
+Transport::~Transport() {
+  close();
+}
 
 void Transport::close() {
   if (fd_ >= 0) ::close(fd_);
@@ -113,8 +123,7 @@ std::size_t Transport::read(std::span<std::uint8_t> buf, std::chrono::millisecon
     if (timeout.count() <= 0) return 0;
     int ev = wait_fd(fd_, POLLIN, timeout);
     if (ev == 0) return 0;
-    if ((ev & (POLLHUP | POLLERR)) && !(ev & POLLIN))
-      throw TransportError(what_ + ": hung up");
+    if ((ev & (POLLHUP | POLLERR)) && !(ev & POLLIN)) throw TransportError(what_ + ": hung up");
     timeout = std::chrono::milliseconds(0);
   }
 }

@@ -17,17 +17,30 @@ inline constexpr std::uint16_t kPosMask = 0x7FFF;  // clients keep 15 bits of XP
 // Rounds and saturates to what a 16-bit field can carry.
 inline int saturate(double v, int lo, int hi) {
   if (!(v == v)) return 0;  // NaN commands become 0, never UB in the cast
-  return static_cast<int>(std::lround(std::clamp(v, static_cast<double>(lo), static_cast<double>(hi))));
+  return static_cast<int>(
+      std::lround(std::clamp(v, static_cast<double>(lo), static_cast<double>(hi))));
 }
 
-inline double mm_to_m(double mm) { return mm * 1e-3; }
-inline double m_to_mm(double m) { return m * 1e3; }
-inline double deg_to_rad(double deg) { return deg * std::numbers::pi / 180; }
-inline double rad_to_deg(double rad) { return rad * 180 / std::numbers::pi; }
+inline double mm_to_m(double mm) {
+  return mm * 1e-3;
+}
+inline double m_to_mm(double m) {
+  return m * 1e3;
+}
+inline double deg_to_rad(double deg) {
+  return deg * std::numbers::pi / 180;
+}
+inline double rad_to_deg(double rad) {
+  return rad * 180 / std::numbers::pi;
+}
 
 // Integer speeds as VEL/RVEL/SETV/SETA carry them (mm/s, deg/s, mm/s², deg/s²).
-inline int speed_mm(double m_per_s) { return saturate(m_to_mm(m_per_s), -32767, 32767); }
-inline int speed_deg(double rad_per_s) { return saturate(rad_to_deg(rad_per_s), -32767, 32767); }
+inline int speed_mm(double m_per_s) {
+  return saturate(m_to_mm(m_per_s), -32767, 32767);
+}
+inline int speed_deg(double rad_per_s) {
+  return saturate(rad_to_deg(rad_per_s), -32767, 32767);
+}
 
 // Distance per XPOS/YPOS unit: 1 mm for "p3dx-sh", 0.485 mm for the old "p3dx" subclass.
 inline double distance_factor_mm(std::string_view subclass) {
@@ -61,7 +74,9 @@ inline std::int16_t angle_to_wire(double rad) {
   if (w < -2048) w += 4096;
   return static_cast<std::int16_t>(w);
 }
-inline double angle_from_wire(std::int16_t u) { return u * kAngleUnit; }
+inline double angle_from_wire(std::int16_t u) {
+  return u * kAngleUnit;
+}
 
 // BATTERY (0.1 V in a byte) and BATTERYX10 (0.1 V in 16 bits).
 inline std::uint8_t battery_to_wire(double volts) {
@@ -70,19 +85,25 @@ inline std::uint8_t battery_to_wire(double volts) {
 inline std::uint16_t battery_x10_to_wire(double volts) {
   return static_cast<std::uint16_t>(saturate(volts * 10, 0, 65535));
 }
-inline double battery_from_wire(int tenths) { return tenths * 0.1; }
+inline double battery_from_wire(int tenths) {
+  return tenths * 0.1;
+}
 
 // ROTVEL in the SIP's trailing fields: 0.1 deg/s.
 inline std::int16_t rotvel_to_wire(double rad_per_s) {
   return static_cast<std::int16_t>(saturate(rad_to_deg(rad_per_s) * 10, -32767, 32767));
 }
-inline double rotvel_from_wire(std::int16_t tenth_deg) { return deg_to_rad(tenth_deg * 0.1); }
+inline double rotvel_from_wire(std::int16_t tenth_deg) {
+  return deg_to_rad(tenth_deg * 0.1);
+}
 
 // Wheel speeds (LVEL/RVEL), mm/s.
 inline std::int16_t wheel_to_wire(double m_per_s) {
   return static_cast<std::int16_t>(saturate(m_to_mm(m_per_s), -32767, 32767));
 }
-inline double wheel_from_wire(int mm_per_s) { return mm_to_m(mm_per_s); }
+inline double wheel_from_wire(int mm_per_s) {
+  return mm_to_m(mm_per_s);
+}
 
 // VEL2 wheel bytes: signed, 20 mm/s per unit.
 inline constexpr double kVel2Unit = 0.020;  // m/s

@@ -19,7 +19,8 @@
   a uniform box of the chassis' size about it (the real mass distribution is not published).
   Envelope: chassis box 0.455 long centred 45.5 mm behind the axle (the rotation centre is ~45 mm
   forward of the footprint centre); bumpers bring it to front 0.210 / rear 0.301 m (p3dx doc, ARIA);
-  top plate at 0.235 m above the floor (~0.237 m, MobileSim).
+  top plate at 0.235 m above the floor (~0.237 m, MobileSim). The top plate is visual only: its
+  overhang beyond the chassis box is 15 mm, and every collider costs a contact test each step.
   Caster: swivel at x = -0.185 (p3dx doc); its wheel axle 26 mm behind and 16 mm below the swivel,
   radius 0.0375 m. The swivel height is set (z = -0.044) so the caster touches the floor when the
   body is level: the public URDFs' 0.055 m above their base frame leaves a 1.5 mm gap here.
@@ -60,10 +61,6 @@
     <collision name="chassis">
       <origin xyz="-0.0455 0 0.0425" rpy="0 0 0"/>
       <geometry><box size="0.455 0.26 0.18"/></geometry>
-    </collision>
-    <collision name="top_plate">
-      <origin xyz="-0.0455 0 0.135" rpy="0 0 0"/>
-      <geometry><box size="0.485 0.30 0.005"/></geometry>
     </collision>
     <collision name="front_bumper">
       <origin xyz="0.196 0 0.0" rpy="0 0 0"/>
@@ -152,10 +149,8 @@
       <geometry><box size="0.05 0.04 0.03"/></geometry>
       <material name="hub_grey"/>
     </visual>
-    <collision name="fork">
-      <origin xyz="-0.013 0 -0.008" rpy="0 0 0"/>
-      <geometry><box size="0.05 0.04 0.03"/></geometry>
-    </collision>
+    <!-- No collision: the fork sits under the chassis, 30 mm above the floor, behind the caster
+         wheel; anything it could touch, the bumper or the wheel meets first. -->
   </link>
 
   <joint name="caster_wheel_joint" type="continuous">

@@ -47,6 +47,9 @@ firmware:
   trans_latency: 0.05         # s; host link + command parsing. First value so the linear t0 comes out
                               #   at the paper's 0.22 s: 0.05 + 0.05 (report window) + ~0.1 (ramp)
   rot_latency: 0.23           # s; the paper's t0_w = 0.32 s less the 0.05 s window and ~0.03 s ramp
+                              # Check (tests/sim/sim_physics_identify_test.cpp, two-point fit on the
+                              #   Bullet robot): linear k 1.00, tau 0.52, t0 0.22 s; angular k 1.00,
+                              #   tau 0.16, t0 0.31 s against the paper's 0.5/0.22 and 0.15/0.32.
   report_period: 0.1          # s; SIP cycle 100 ms (ARCOS doc SipCycle)
   watchdog_timeout: 2.0       # s; ARCOS Watchdog ~2000 ms (ARCOS doc)
 

@@ -63,10 +63,18 @@ struct RunResult {
   }
 };
 
-inline double e_x(const Sample& s) { return s.x_ref - s.x; }
-inline double e_y(const Sample& s) { return s.y_ref - s.y; }
-inline double e_v(const Sample& s) { return s.out.v_ref - s.v; }
-inline double e_w(const Sample& s) { return s.out.w_ref - s.w; }
+inline double e_x(const Sample& s) {
+  return s.x_ref - s.x;
+}
+inline double e_y(const Sample& s) {
+  return s.y_ref - s.y;
+}
+inline double e_v(const Sample& s) {
+  return s.out.v_ref - s.v;
+}
+inline double e_w(const Sample& s) {
+  return s.out.w_ref - s.w;
+}
 
 struct ClosedLoop {
   Fopdt linear{1, 0.5, 0.22}, angular{1, 0.15, 0.32};  // the paper's Pioneer (eqs. 41-42)
@@ -96,10 +104,10 @@ struct ClosedLoop {
           const double td = mid - t0;
           return td < 0 ? 0.0 : cmd[static_cast<size_t>(std::floor(td / T))];
         };
-        const double v_new = v + (linear.k * delayed(cmd_v, linear.t0) - v) *
-                                     (1 - std::exp(-dt / linear.tau));
-        const double w_new = w + (angular.k * delayed(cmd_w, angular.t0) - w) *
-                                     (1 - std::exp(-dt / angular.tau));
+        const double v_new =
+            v + (linear.k * delayed(cmd_v, linear.t0) - v) * (1 - std::exp(-dt / linear.tau));
+        const double w_new =
+            w + (angular.k * delayed(cmd_w, angular.t0) - w) * (1 - std::exp(-dt / angular.tau));
         const double vm = 0.5 * (v + v_new), wm = 0.5 * (w + w_new);
         const double th_mid = th + 0.5 * wm * dt;
         x += vm * std::cos(th_mid) * dt;

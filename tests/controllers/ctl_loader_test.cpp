@@ -13,7 +13,9 @@ namespace {
 const std::string kTestDir = CTL_TEST_PLUGIN_DIR;
 const RobotLimits kLimits{1.2, 5.0};
 
-std::string plugin(const std::string& name) { return kTestDir + "/libtracklab_" + name + ".so"; }
+std::string plugin(const std::string& name) {
+  return kTestDir + "/libtracklab_" + name + ".so";
+}
 
 // Asserts that f throws a ControllerError whose message contains every one of `parts`.
 template <class F>
@@ -117,7 +119,7 @@ TEST_F(Loader, LifecycleCallsReachThePlugin) {
   tl_controller_input in{};
   in.v = 0.25;
   auto out = c.compute(in);
-  EXPECT_EQ(out.v_cmd, 0.25);  // the plugin echoes v
+  EXPECT_EQ(out.v_cmd, 0.25);       // the plugin echoes v
   const double resets = out.w_cmd;  // and counts its resets (a shared counter: only differences)
   c.reset();
   EXPECT_EQ(c.compute(in).w_cmd, resets + 1);
@@ -148,27 +150,42 @@ TEST_F(Loader, EveryFaultInComputeBecomesAnErrorNamingThePlugin) {
 
 TEST_F(Loader, ConfigureFailuresNameThePlugin) {
   Controller c = Controller::load(plugin("faulty"));
-  expect_error([&] { c.configure({{"mode", "configure_fail"}}, 0.1, kLimits); },
-               {"controller 'faulty'", "configure failed: refusing on purpose"});
+  expect_error(
+      [&] {
+        c.configure({{"mode", "configure_fail"}}, 0.1, kLimits);
+      },
+      {"controller 'faulty'", "configure failed: refusing on purpose"});
   expect_error([&] { c.compute({}); }, {"compute before configure"});
-  expect_error([&] { c.configure({{"mode", "configure_throw"}}, 0.1, kLimits); },
-               {"controller 'faulty'", "configure threw: configure exploded"});
+  expect_error(
+      [&] {
+        c.configure({{"mode", "configure_throw"}}, 0.1, kLimits);
+      },
+      {"controller 'faulty'", "configure threw: configure exploded"});
   expect_error([&] { c.configure({}, 0.0, kLimits); }, {"'faulty'", "T must be positive"});
   expect_error([&] { c.configure({}, 0.1, {0.0, 1.0}); }, {"'faulty'", "limits"});
 }
 
 TEST_F(Loader, ParameterErrorsNameTheParameterAndWhatWasExpected) {
   Controller c = Controller::load(plugin("faulty"));
-  expect_error([&] { c.resolve({{"y", "1"}}); },
-               {"controller 'faulty'", "unknown parameter 'y'", "mode, x"});
-  expect_error([&] { c.resolve({{"x", "0"}}); },  // the range is (0, 10]: 0 itself is out
-               {"parameter 'x' = 0 is outside (0, 10] m/s"});
+  expect_error(
+      [&] {
+        c.resolve({{"y", "1"}});
+      },
+      {"controller 'faulty'", "unknown parameter 'y'", "mode, x"});
+  expect_error(
+      [&] {
+        c.resolve({{"x", "0"}});
+      },  // the range is (0, 10]: 0 itself is out
+      {"parameter 'x' = 0 is outside (0, 10] m/s"});
   expect_error([&] { c.resolve({{"x", "10.5"}}); }, {"parameter 'x' = 10.5 is outside (0, 10]"});
   expect_error([&] { c.resolve({{"x", "fast"}}); }, {"parameter 'x'", "'fast' is not a finite"});
   expect_error([&] { c.resolve({{"x", "1.5m"}}); }, {"parameter 'x'", "'1.5m'"});
   expect_error([&] { c.resolve({{"x", "nan"}}); }, {"parameter 'x'", "'nan'"});
-  expect_error([&] { c.resolve({{"mode", "sideways"}}); },
-               {"parameter 'mode'", "'sideways' is not one of ok|throw|"});
+  expect_error(
+      [&] {
+        c.resolve({{"mode", "sideways"}});
+      },
+      {"parameter 'mode'", "'sideways' is not one of ok|throw|"});
   EXPECT_EQ(c.resolve({{"x", "10"}}), (std::vector<double>{0, 10}));  // the closed end is in
   EXPECT_EQ(c.resolve({{"x", " +2.5 "}, {"mode", "inf"}}), (std::vector<double>{4, 2.5}));
 }

@@ -1,1 +1,1 @@
-tracklab_add_gtests(tracklab_render)
+tracklab_add_gtests(tracklab_render PkgConfig::FFMPEG)

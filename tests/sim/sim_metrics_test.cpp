@@ -119,7 +119,7 @@ TEST(Metrics, TruthAndOdometryAreSeparate) {
     MetricsSample m;
     m.t = n * kT;
     m.ref = {1, 0};
-    m.seen.position = {0.5, 0};            // e_x = 0.5 as the controller saw it
+    m.seen.position = {0.5, 0};               // e_x = 0.5 as the controller saw it
     m.truth = MeasuredState{{0.8, 0}, 0, 0};  // e_x = 0.2 in truth
     acc.add(m);
   }
@@ -209,8 +209,7 @@ TEST(MetricsJson, ShapeValuesAndUnits) {
   EXPECT_EQ(json_number(j, "\"ise\": {\"truth\": {", "e_x"), m.truth->ise.e_x);
   EXPECT_EQ(json_number(j, "\"odometry\": {", "e_y"), m.odometry.ise.e_y);
   EXPECT_EQ(json_number(j, "\"iae\": {", "e_y"), m.odometry.iae.e_y);
-  EXPECT_EQ(json_number(j, "\"rms_position_error\": {", "odometry"),
-            m.odometry.rms_position_error);
+  EXPECT_EQ(json_number(j, "\"rms_position_error\": {", "odometry"), m.odometry.rms_position_error);
   EXPECT_NE(j.find("\"units\": {\"ise\": {\"e_x\": \"m^2\""), std::string::npos) << j;
   EXPECT_NE(j.find("\"e_w\": \"rad^2/s^2\""), std::string::npos);
   EXPECT_NE(j.find("\"interrupted\": true"), std::string::npos);

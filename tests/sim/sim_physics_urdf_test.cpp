@@ -2,6 +2,7 @@
 // forward kinematics, dynamics of offset and rotated inertials, and every bad-input error.
 #include <gtest/gtest.h>
 
+#include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <cmath>
 #include <cstdlib>
 #include <numbers>
@@ -118,7 +119,9 @@ TEST(SimPhysicsUrdf, LinkPosesMatchHandKinematics) {
   const UrdfModel m = load_urdf(file);
   ASSERT_EQ(m.links.size(), 4u);
   EXPECT_NEAR(m.total_mass(), 3.8, 1e-12);
-  World world(WorldParams{.gravity = Eigen::Vector3d::Zero()});
+  WorldParams wp;
+  wp.gravity = Eigen::Vector3d::Zero();
+  World world(wp);
   MultiBodyOptions opt;
   opt.fixed_base = true;
   opt.base_pose = xyz_rpy(1, 2, 0.5, 0, 0, 0.7);
@@ -131,8 +134,7 @@ TEST(SimPhysicsUrdf, LinkPosesMatchHandKinematics) {
   arm.set_joint_state(m.joint_index("j2"), q2, 0);
   // URDF semantics by hand: parent * origin * motion about/along the axis.
   const Eigen::Isometry3d base = opt.base_pose;
-  const Eigen::Isometry3d l1 =
-      base * xyz_rpy(0.1, 0, 0.2, 0, 0, 0.3) * xyz_rpy(0, 0, 0, 0, 0, q1);
+  const Eigen::Isometry3d l1 = base * xyz_rpy(0.1, 0, 0.2, 0, 0, 0.3) * xyz_rpy(0, 0, 0, 0, 0, q1);
   const Eigen::Isometry3d l1b = l1 * xyz_rpy(0.4, 0, 0, 0, 0.5, 0);
   const Eigen::Isometry3d l2 = l1b * xyz_rpy(0, 0, 0.05, 0, 0, 0) * xyz_rpy(q2, 0, 0, 0, 0, 0);
   const Eigen::Isometry3d expected[] = {base, l1, l1b, l2};
@@ -140,7 +142,9 @@ TEST(SimPhysicsUrdf, LinkPosesMatchHandKinematics) {
     const int li = m.link_index(i == 0 ? "base" : i == 1 ? "l1" : i == 2 ? "l1b" : "l2");
     // Pure frame arithmetic in doubles: agreement to round-off.
     EXPECT_TRUE(arm.link_pose(li).isApprox(expected[i], 1e-9))
-        << m.links[li].name << "\n" << arm.link_pose(li).matrix() << "\nvs\n" << expected[i].matrix();
+        << m.links[li].name << "\n"
+        << arm.link_pose(li).matrix() << "\nvs\n"
+        << expected[i].matrix();
   }
   EXPECT_NEAR(arm.joint_position(m.joint_index("j1")), q1, 1e-12);
   EXPECT_THROW(arm.joint_position(m.joint_index("jf")), std::runtime_error);
@@ -191,7 +195,8 @@ TEST(SimPhysicsUrdf, RotatedAndOffDiagonalInertiaSwingWithTheRightPeriod) {
   // R_x(45) diag(0.002, 0.002, 0.05) R_x(45)^T = [[0.002,0,0],[0,0.026,-0.024],[0,-0.024,0.026]].
   const auto offdiag = write_file(
       dir / "offdiag.urdf",
-      pendulum("0 0 0", R"(<inertia ixx="0.002" ixy="0" ixz="0" iyy="0.026" iyz="-0.024" izz="0.026"/>)"));
+      pendulum("0 0 0",
+               R"(<inertia ixx="0.002" ixy="0" ixz="0" iyy="0.026" iyz="-0.024" izz="0.026"/>)"));
   // Tolerance 0.5 %: the 0.05 rad amplitude lengthens the period by theta^2/16 = 0.016 %, the
   // 1 kHz semi-implicit Euler step by far less; using the unrotated 0.002 instead would be -30 %.
   for (const auto& f : {rotated, offdiag}) {
@@ -207,8 +212,8 @@ TEST(SimPhysicsUrdf, MissingFile) {
 
 TEST(SimPhysicsUrdf, MalformedXml) {
   const auto f = write_file(scratch_dir() / "bad.urdf", "<robot name=\"x\"><link name=\"a\">");
-  // urdfdom's message rides along (it names the XML problem); the file is named.
-  expect_error([&] { load_urdf(f); }, {f.string(), "not a valid URDF", "XML"});
+  // urdfdom's own message rides along (TinyXML's "Error reading ..."); the file is named.
+  expect_error([&] { load_urdf(f); }, {f.string(), "not a valid URDF: Error"});
 }
 
 // The Pioneer URDF with one substring replaced: bad values in a real file, one at a time.
@@ -232,27 +237,28 @@ TEST(SimPhysicsUrdf, NegativeMass) {
 
 TEST(SimPhysicsUrdf, NonPositiveDefiniteInertia) {
   // An off-diagonal term larger than the diagonal ones: eigenvalues 0.00102426 -/+ 0.01, one < 0.
-  const auto f = pioneer_with(R"(ixx="0.00102426" ixy="0" ixz="0")", R"(ixx="0.00102426" ixy="0" ixz="0.01")");
+  const auto f =
+      pioneer_with(R"(ixx="0.00102426" ixy="0" ixz="0")", R"(ixx="0.00102426" ixy="0" ixz="0.01")");
   expect_error([&] { load_urdf(f); }, {f.string(), "left_wheel", "positive definite"});
 }
 
 TEST(SimPhysicsUrdf, NaNValue) {
   const auto f = pioneer_with(R"(<origin xyz="0 0.165 0")", R"(<origin xyz="0 nan 0")");
-  expect_error([&] { load_urdf(f); }, {f.string()});
+  expect_error([&] { load_urdf(f); }, {f.string(), "xyz=\"0 nan 0\"", "expected finite numbers"});
 }
 
 TEST(SimPhysicsUrdf, NaNMass) {
+  // urdfdom alone would read this as 0 kg; the loader must name the NaN instead.
   const auto f = pioneer_with(R"(<mass value="0.4"/>)", R"(<mass value="nan"/>)");
-  expect_error([&] { load_urdf(f); }, {f.string()});
+  expect_error([&] { load_urdf(f); }, {f.string(), "value=\"nan\"", "expected finite numbers"});
+  const auto g = pioneer_with(R"(iyy="0.00190125")", R"(iyy="inf")");
+  expect_error([&] { load_urdf(g); }, {"iyy=\"inf\"", "expected finite numbers"});
 }
 
 TEST(SimPhysicsUrdf, MeshCollisionAndFloatingJointRejected) {
-  const auto f1 = pioneer_with(R"(<collision name="fork">
-      <origin xyz="-0.013 0 -0.008" rpy="0 0 0"/>
-      <geometry><box size="0.05 0.04 0.03"/></geometry>)",
-                               R"(<collision name="fork">
-      <origin xyz="-0.013 0 -0.008" rpy="0 0 0"/>
-      <geometry><mesh filename="fork.stl"/></geometry>)");
+  const auto f1 = pioneer_with(R"(<!-- No collision: the fork)",
+                               R"(<collision><geometry><mesh filename="fork.stl"/></geometry>
+    </collision><!-- No collision: the fork)");
   expect_error([&] { load_urdf(f1); }, {"caster_swivel", "mesh collisions"});
   const auto f2 = pioneer_with(R"(name="caster_swivel_joint" type="continuous")",
                                R"(name="caster_swivel_joint" type="floating")");

@@ -27,7 +27,8 @@ inline std::filesystem::path scratch_dir() {
   return dir;
 }
 
-inline std::filesystem::path write_file(const std::filesystem::path& path, const std::string& text) {
+inline std::filesystem::path write_file(const std::filesystem::path& path,
+                                        const std::string& text) {
   std::ofstream(path) << text;
   return path;
 }

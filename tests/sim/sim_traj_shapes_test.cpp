@@ -107,14 +107,14 @@ TEST(FigureEightTrajectory, TwoTangentCircles) {
   const double lap = f->duration();
   expect_near(f->position(0), {0, 0});
   expect_near(f->velocity(0), {0.3, 0});
-  expect_near(f->position(lap / 8), {r, r});          // lower circle, counter-clockwise
-  expect_near(f->position(lap / 4), {0, 2 * r});      // the tangent point
+  expect_near(f->position(lap / 8), {r, r});      // lower circle, counter-clockwise
+  expect_near(f->position(lap / 4), {0, 2 * r});  // the tangent point
   expect_near(f->velocity(lap / 4), {-0.3, 0});
   expect_near(f->position(3 * lap / 8), {-r, 3 * r});  // upper circle, clockwise
   expect_near(f->position(lap / 2), {0, 4 * r});
   expect_near(f->velocity(lap / 2), {0.3, 0});
   expect_near(f->position(3 * lap / 4), {0, 2 * r});
-  expect_near(f->velocity(3 * lap / 4), {-0.3, 0});   // back into the lower circle
+  expect_near(f->velocity(3 * lap / 4), {-0.3, 0});  // back into the lower circle
   expect_near(f->position(7 * lap / 8), {-r, r});
   for (double t = 0.1; t < lap; t += 2.9) {
     EXPECT_NEAR(f->velocity(t).norm(), 0.3, kTol);

@@ -20,8 +20,12 @@ struct Faulty {
   double x = 0;
 };
 
-void* create() { return new Faulty; }
-void destroy(void* self) { delete static_cast<Faulty*>(self); }
+void* create() {
+  return new Faulty;
+}
+void destroy(void* self) {
+  delete static_cast<Faulty*>(self);
+}
 int configure(void* self, const tl_controller_config* c, char* err, size_t err_len) {
   auto* f = static_cast<Faulty*>(self);
   f->mode = static_cast<int>(c->params[0]);
@@ -38,18 +42,38 @@ int compute(void* self, const tl_controller_input*, tl_controller_output* out, c
             size_t err_len) {
   auto* f = static_cast<Faulty*>(self);
   switch (f->mode) {
-    case kThrow: throw std::runtime_error("compute exploded");
-    case kThrowOther: throw 42;
-    case kNan: out->w_cmd = std::numeric_limits<double>::quiet_NaN(); return 0;
-    case kInf: out->v_ref = std::numeric_limits<double>::infinity(); return 0;
-    case kFail: snprintf(err, err_len, "lost track on purpose"); return 3;
-    default: out->v_cmd = f->x; return 0;
+    case kThrow:
+      throw std::runtime_error("compute exploded");
+    case kThrowOther:
+      throw 42;
+    case kNan:
+      out->w_cmd = std::numeric_limits<double>::quiet_NaN();
+      return 0;
+    case kInf:
+      out->v_ref = std::numeric_limits<double>::infinity();
+      return 0;
+    case kFail:
+      snprintf(err, err_len, "lost track on purpose");
+      return 3;
+    default:
+      out->v_cmd = f->x;
+      return 0;
   }
 }
 
-const tl_controller_plugin kPlugin = {TRACKLAB_CONTROLLER_ABI_VERSION, "faulty", "misbehaves", 2,
-                                      kParams, create, destroy, configure, reset, compute};
+const tl_controller_plugin kPlugin = {TRACKLAB_CONTROLLER_ABI_VERSION,
+                                      "faulty",
+                                      "misbehaves",
+                                      2,
+                                      kParams,
+                                      create,
+                                      destroy,
+                                      configure,
+                                      reset,
+                                      compute};
 
 }  // namespace
 
-extern "C" const tl_controller_plugin* tracklab_controller_plugin(void) { return &kPlugin; }
+extern "C" const tl_controller_plugin* tracklab_controller_plugin(void) {
+  return &kPlugin;
+}

@@ -11,17 +11,23 @@
 
 static int g_resets = 0;
 
-static void* create(void) { return &g_resets; }
-static void destroy(void* self) { (void)self; }
+static void* create(void) {
+  return &g_resets;
+}
+static void destroy(void* self) {
+  (void)self;
+}
 static int configure(void* self, const tl_controller_config* c, char* err, size_t len) {
   (void)self, (void)c, (void)err, (void)len;
   return 0;
 }
-static void reset(void* self) { ++*(int*)self; }
-static int compute(void* self, const tl_controller_input* in, tl_controller_output* out,
-                   char* err, size_t len) {
+static void reset(void* self) {
+  ++*(int*)self;
+}
+static int compute(void* self, const tl_controller_input* in, tl_controller_output* out, char* err,
+                   size_t len) {
   (void)err, (void)len;
-  out->v_cmd = in->v;  /* echoes, so a test sees the call happened */
+  out->v_cmd = in->v; /* echoes, so a test sees the call happened */
   out->w_cmd = (double)*(int*)self;
   return 0;
 }
@@ -46,16 +52,23 @@ static const tl_param_info params[] = {{"gain", 0.5, 0, 1, "1", "a gain", NULL, 
 
 #if defined(VARIANT_NO_COMPUTE)
 #define COMPUTE NULL
-static void* keep_compute = (void*)&compute; /* silences -Wunused-function, never called */
+/* Referenced so -Wunused-function stays quiet; never called. */
+TL_CONTROLLER_EXPORT void* keep_compute(void) {
+  return (void*)&compute;
+}
 #else
 #define COMPUTE compute
 #endif
 
-static const tl_controller_plugin plugin = {ABI,    NAME,    "test plugin", 1,      params,
+static const tl_controller_plugin plugin = {ABI,    NAME,    "test plugin", 1,     params,
                                             create, destroy, configure,     reset, COMPUTE};
 
 #if defined(VARIANT_NO_ENTRY)
-TL_CONTROLLER_EXPORT const tl_controller_plugin* some_other_name(void) { return &plugin; }
+TL_CONTROLLER_EXPORT const tl_controller_plugin* some_other_name(void) {
+  return &plugin;
+}
 #else
-const tl_controller_plugin* tracklab_controller_plugin(void) { return &plugin; }
+const tl_controller_plugin* tracklab_controller_plugin(void) {
+  return &plugin;
+}
 #endif

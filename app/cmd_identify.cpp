@@ -1,0 +1,102 @@
+// `tracklab identify`: the reaction-curve test (the paper's section 4.1) on the simulated robot,
+// a table of the fitted FOPDT models beside the profile's (the paper's), and optional files.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "app/commands.hpp"
+#include "sim/identify.hpp"
+#include "sim/profile.hpp"
+#include "sim/sim_backend.hpp"
+
+namespace tracklab::app {
+
+namespace {
+
+struct IdentifyArgs {
+  std::string profile = std::string(TRACKLAB_SOURCE_DIR) + "/robots/pioneer3dx/profile.yaml";
+  std::string out;
+  std::string method = "least-squares";
+  IdentifyOptions options;
+  double floor_friction = WorldParams{}.floor.friction;
+};
+
+// FILE.yaml -> FILE-steps.csv beside it (FILE.csv could be mistaken for the models).
+std::filesystem::path steps_path(const std::filesystem::path& out) {
+  std::filesystem::path p = out;
+  p.replace_extension();
+  return p.string() + "-steps.csv";
+}
+
+void print_row(const char* channel, const StepRecord& r, const FopdtModel& paper) {
+  std::printf("%-8s  %7.3f %7.3f %7.3f   %7.3f %7.3f %7.3f   %7.3f %7.3f %7.3f\n", channel,
+              r.model.k, r.model.tau, r.model.t0, r.fit.two_point.k, r.fit.two_point.tau,
+              r.fit.two_point.t0, paper.k, paper.tau, paper.t0);
+}
+
+void run(const IdentifyArgs& a) {
+  RobotProfile profile = load_profile(a.profile);
+  IdentifyOptions options = a.options;
+  options.period = profile.firmware.report_period;  // one control cycle per motor report
+  if (a.method == "least-squares") {
+    options.method = FitMethod::least_squares;
+  } else if (a.method == "two-point") {
+    options.method = FitMethod::two_point;
+  } else {
+    throw std::runtime_error("--method: expected least-squares or two-point, got " + a.method);
+  }
+  if (!std::isfinite(a.floor_friction) || !(a.floor_friction > 0))
+    throw std::runtime_error("--floor-friction: expected a positive number");
+  SimOptions sim;
+  sim.world.floor.friction = a.floor_friction;
+  SimBackend backend(profile, sim);
+  IdentifyResult result = identify(backend, options);
+  backend.stop();
+
+  std::printf("FOPDT models of %s (steps: v %.3g m/s, w %.3g rad/s; method %s)\n",
+              backend.name().c_str(), options.v_step, options.w_step, a.method.c_str());
+  std::printf("%-8s  %-23s   %-23s   %-23s\n", "", "identified", "two-point reading",
+              "profile (paper)");
+  std::printf("%-8s  %7s %7s %7s   %7s %7s %7s   %7s %7s %7s\n", "channel", "k", "tau [s]",
+              "t0 [s]", "k", "tau [s]", "t0 [s]", "k", "tau [s]", "t0 [s]");
+  print_row("linear", result.linear, profile.linear);
+  print_row("angular", result.angular, profile.angular);
+
+  if (!a.out.empty()) {
+    std::filesystem::path out = a.out, csv = steps_path(out);
+    write_models_yaml(out, result);
+    write_steps_csv(csv, result);
+    std::printf("wrote %s and %s\n", out.string().c_str(), csv.string().c_str());
+  }
+}
+
+}  // namespace
+
+void add_identify_command(CLI::App& app) {
+  auto args = std::make_shared<IdentifyArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "identify", "Reaction-curve FOPDT identification of the simulated robot (paper, 4.1)");
+  cmd->add_option("--profile", args->profile, "Robot profile YAML")->capture_default_str();
+  cmd->add_option("--out", args->out,
+                  "Write the models to FILE.yaml and the raw steps to FILE-steps.csv");
+  cmd->add_option("--v-step", args->options.v_step, "Linear speed step, m/s")
+      ->capture_default_str();
+  cmd->add_option("--w-step", args->options.w_step, "Angular speed step, rad/s")
+      ->capture_default_str();
+  cmd->add_option("--settle", args->options.settle, "Rest before each step, s")
+      ->capture_default_str();
+  cmd->add_option("--record", args->options.record, "Recorded time after each step, s")
+      ->capture_default_str();
+  cmd->add_option("--floor-friction", args->floor_friction, "Floor Coulomb friction coefficient")
+      ->capture_default_str();
+  cmd->add_option("--method", args->method, "least-squares (refined) or two-point")
+      ->capture_default_str();
+  cmd->callback([args] { run(*args); });
+}
+
+}  // namespace tracklab::app

@@ -1,0 +1,100 @@
+// Cost of one simulated second: SimBackend (1 kHz Bullet + motor model + firmware at its servo
+// rate) against a bare loop stepping the same multibody, loaded by the same loader with the same
+// options, under a trivial wheel-speed torque law. Printed at the end: the ratio (goal <= 1.2) and
+// each one's real-time factor (goal >= 100).
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include "sim/motor.hpp"
+#include "sim/profile.hpp"
+#include "sim/sim_backend.hpp"
+#include "sim/urdf_loader.hpp"
+#include "sim/world.hpp"
+
+namespace {
+
+using namespace tracklab;
+
+const std::string kProfile = std::string(TRACKLAB_SOURCE_DIR) + "/robots/pioneer3dx/profile.yaml";
+
+// The same multibody SimRobot builds: same URDF, armature, start height.
+void bare_bullet(benchmark::State& state) {
+  const RobotProfile profile = load_profile(kProfile);
+  World world;
+  MultiBodyOptions opt;
+  opt.base_pose.translation() = Eigen::Vector3d(0, 0, 0.0975);
+  const double armature = Motor(profile.motor).reflected_inertia();
+  opt.joint_armature[profile.left_wheel_joint] = armature;
+  opt.joint_armature[profile.right_wheel_joint] = armature;
+  UrdfMultiBody robot(world, load_urdf(profile.urdf), opt);
+  const int l = robot.model().joint_index(profile.left_wheel_joint);
+  const int r = robot.model().joint_index(profile.right_wheel_joint);
+  const double w_ref = 0.3 / 0.0975;  // rad/s: the same 0.3 m/s cruise the backend runs
+  world.add_pre_step([&](std::int64_t) {
+    robot.add_joint_torque(l, 2.0 * (w_ref - robot.joint_velocity(l)));
+    robot.add_joint_torque(r, 2.0 * (w_ref - robot.joint_velocity(r)));
+  });
+  for (int k = 0; k < 2000; ++k) world.step();  // up to speed before timing
+  for (auto _ : state)
+    for (int k = 0; k < 1000; ++k) world.step();
+  benchmark::DoNotOptimize(robot.base_pose());
+}
+
+void sim_backend(benchmark::State& state) {
+  SimBackend sim(kProfile);
+  auto second = [&] {
+    for (int k = 0; k < 10; ++k) {
+      sim.write({0.3, 0});
+      sim.advance(0.1);
+      benchmark::DoNotOptimize(sim.read());
+    }
+  };
+  second();
+  second();
+  for (auto _ : state) second();
+}
+
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& r : runs)
+      if (r.run_type == Run::RT_Iteration && r.iterations > 0)
+        // CPU seconds per iteration: the machine is shared, wall time would count the others.
+        s_[r.benchmark_name()] =
+            r.GetAdjustedCPUTime() / benchmark::GetTimeUnitMultiplier(r.time_unit);
+    ConsoleReporter::ReportRuns(runs);
+  }
+  void Finalize() override {
+    ConsoleReporter::Finalize();
+    const auto base = s_.find("sim_second/bare_bullet");
+    const auto sim = s_.find("sim_second/sim_backend");
+    if (base == s_.end() || sim == s_.end()) return;
+    std::printf("\none simulated second (1000 physics steps), CPU time in this run:\n");
+    std::printf("  bare Bullet loop  %8.3f ms  real-time factor %6.0f\n", 1e3 * base->second,
+                1.0 / base->second);
+    std::printf("  SimBackend        %8.3f ms  real-time factor %6.0f  (goal >= 100: %s)\n",
+                1e3 * sim->second, 1.0 / sim->second, 1.0 / sim->second >= 100 ? "met" : "missed");
+    std::printf("  ratio SimBackend / bare = %.3f  (goal <= 1.2: %s)\n", sim->second / base->second,
+                sim->second / base->second <= 1.2 ? "met" : "missed");
+  }
+
+ private:
+  std::map<std::string, double> s_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::RegisterBenchmark("sim_second/bare_bullet", bare_bullet)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("sim_second/sim_backend", sim_backend)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::Initialize(&argc, argv);
+  RatioReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  return 0;
+}

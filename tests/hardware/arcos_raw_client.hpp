@@ -1,0 +1,54 @@
+// A bare ARCOS client over TCP for the tests: for what ArcosBackend would never do (fall
+// silent, vanish mid-run, send junk).
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+
+#include "hardware/arcos/packets.hpp"
+#include "hardware/arcos/protocol.hpp"
+#include "hardware/arcos/transport.hpp"
+
+namespace tracklab::arcos::testing {
+
+using namespace std::chrono_literals;
+
+struct RawClient {
+  std::unique_ptr<TcpTransport> t;
+  Receiver rx;
+  explicit RawClient(int port) : t(TcpTransport::connect("127.0.0.1", port, 1000ms)) {}
+  void send(const std::vector<std::uint8_t>& b) { t->write(b); }
+  std::optional<Packet> next(std::chrono::milliseconds timeout = 1000ms) {
+    auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      if (auto p = rx.next()) return p;
+      std::uint8_t buf[256];
+      std::size_t n = t->read(buf, 20ms);
+      rx.feed(std::span(buf, n));
+    }
+    return std::nullopt;
+  }
+  void handshake() {
+    for (std::uint8_t s = 0; s < 3; ++s) {
+      send(command(s));
+      auto p = next();
+      ASSERT_TRUE(p);
+      ASSERT_EQ(p->id(), s);
+    }
+    send(command(cmd::kOpen));
+    send(command(cmd::kEnable, 1));
+  }
+  MotorReport sip() {
+    for (;;) {
+      auto p = next();
+      if (!p) throw std::runtime_error("no SIP");
+      if (auto m = decode_motor_report(*p)) return *m;
+    }
+  }
+};
+
+}  // namespace tracklab::arcos::testing

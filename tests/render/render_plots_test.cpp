@@ -1,0 +1,164 @@
+// The figures from log.csv: the CSV reader's errors, the run label, and PNG / SVG files that are
+// real (PNG decodes and is not blank, SVG carries the axis labels).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <set>
+
+#include "render/plots.hpp"
+#include "render/renderer.hpp"
+
+namespace tr = tracklab::render;
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kHeader =
+    "t,x_ref,y_ref,x,y,theta,v,w,v_ref,w_ref,v_cmd,w_cmd,x_true,y_true,theta_true,v_true,w_true\n";
+
+fs::path dir(const std::string& name) {
+  const fs::path d = fs::path(TRACKLAB_BINARY_DIR) / "render_test_plots" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// A circle of radius 2 at 0.3 m/s, tracked with a decaying radial offset; truth optional.
+void write_run(const fs::path& file, bool truth, double offset) {
+  std::ofstream f(file);
+  f << kHeader;
+  const double r = 2, v = 0.3, w = v / r;
+  for (int k = 0; k <= 400; ++k) {
+    const double t = 0.1 * k, a = w * t, e = offset * std::exp(-t / 5);
+    const double xr = r * std::sin(a), yr = r * (1 - std::cos(a));
+    const double x = (r + e) * std::sin(a), y = r - (r + e) * std::cos(a);
+    f << t << ',' << xr << ',' << yr << ',' << x << ',' << y << ',' << a << ',' << v << ',' << w
+      << ',' << v << ',' << w << ',' << v * 1.01 << ',' << w;
+    if (truth) {
+      f << ',' << x + 0.01 << ',' << y << ',' << a << ',' << v << ',' << w << '\n';
+    } else {
+      f << ",,,,,\n";
+    }
+  }
+}
+
+// The SVG's character data as an XML reader sees it: PLplot's svg driver writes every character
+// of a text as a reference (&#x78;), so references are decoded (to UTF-8) before searching.
+std::string decode_references(const std::string& svg) {
+  std::string out;
+  for (std::size_t i = 0; i < svg.size();) {
+    if (svg.compare(i, 3, "&#x") == 0) {
+      const auto end = svg.find(';', i);
+      const unsigned long cp = std::stoul(svg.substr(i + 3, end - i - 3), nullptr, 16);
+      if (cp < 0x80) {
+        out += char(cp);
+      } else if (cp < 0x800) {
+        out += char(0xC0 | (cp >> 6)), out += char(0x80 | (cp & 0x3F));
+      } else {
+        out += char(0xE0 | (cp >> 12)), out += char(0x80 | ((cp >> 6) & 0x3F)),
+            out += char(0x80 | (cp & 0x3F));
+      }
+      i = end + 1;
+    } else {
+      out += svg[i++];
+    }
+  }
+  return out;
+}
+
+std::string error_of(const fs::path& file) {
+  try {
+    tr::read_log_csv(file);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(Plots, CsvReaderReadsColumnsAndTruth) {
+  const fs::path d = dir("reader");
+  write_run(d / "sim.csv", true, 0.5);
+  write_run(d / "hw.csv", false, 0.5);
+  const tr::RunLog sim = tr::read_log_csv(d / "sim.csv");
+  ASSERT_EQ(sim.t.size(), 401u);
+  EXPECT_TRUE(sim.has_truth);
+  EXPECT_NEAR(sim.t[10], 1.0, 1e-12);
+  EXPECT_NEAR(sim.v_cmd[0], 0.303, 1e-12);
+  EXPECT_NEAR(sim.x_true[0] - sim.x[0], 0.01, 1e-9);
+  const tr::RunLog hw = tr::read_log_csv(d / "hw.csv");
+  EXPECT_FALSE(hw.has_truth);
+  EXPECT_TRUE(std::isnan(hw.x_true[5]));
+}
+
+TEST(Plots, CsvErrorsNameFileAndLine) {
+  const fs::path d = dir("errors");
+  std::ofstream(d / "nocol.csv") << "t,x_ref,y_ref,x,y\n0,0,0,0,0\n";
+  std::ofstream(d / "badnum.csv") << kHeader << "0,0,0,0,0,0,0,0,0,0,0,0,,,,,\n"
+                                  << "0.1,0,0,zero,0,0,0,0,0,0,0,0,,,,,\n";
+  std::ofstream(d / "short.csv") << kHeader << "0,0,0\n";
+  std::ofstream(d / "empty.csv") << "";
+  std::string m = error_of(d / "nocol.csv");
+  EXPECT_NE(m.find((d / "nocol.csv").string() + ":1:"), std::string::npos) << m;
+  EXPECT_NE(m.find("theta"), std::string::npos) << m;
+  m = error_of(d / "badnum.csv");
+  EXPECT_NE(m.find("badnum.csv:3:"), std::string::npos) << m;
+  EXPECT_NE(m.find("'zero'"), std::string::npos) << m;
+  m = error_of(d / "short.csv");
+  EXPECT_NE(m.find("short.csv:2:"), std::string::npos) << m;
+  EXPECT_NE(error_of(d / "empty.csv").find("empty"), std::string::npos);
+  EXPECT_NE(error_of(d / "missing.csv").find("missing.csv"), std::string::npos);
+}
+
+TEST(Plots, RunLabelComesFromRunYamlOrTheFolder) {
+  const fs::path a = dir("lacr-run");
+  std::ofstream(a / "run.yaml") << "T: 0.1\ncontroller:\n  name: pi\n  kp_v: 1.0\n";
+  EXPECT_EQ(tr::run_label(a), "pi");
+  const fs::path b = dir("lacr-kinematic");
+  EXPECT_EQ(tr::run_label(b), "lacr-kinematic");
+}
+
+TEST(Plots, FiguresAreWrittenAndNotBlank) {
+  const fs::path d = dir("figures");
+  write_run(d / "a.csv", true, 0.5);
+  write_run(d / "b.csv", false, -0.3);
+  std::vector<tr::RunLog> runs{tr::read_log_csv(d / "a.csv"), tr::read_log_csv(d / "b.csv")};
+  runs[0].label = "lacr";
+  runs[1].label = "pi";
+  const auto files = tr::write_figures(runs, d / "out");
+  ASSERT_EQ(files.size(), 6u);
+  for (const auto& f : files) {
+    ASSERT_TRUE(fs::exists(f)) << f;
+    if (f.extension() == ".png") {
+      const tr::Image img = tr::read_png(f);
+      EXPECT_EQ(img.width, 1200);
+      EXPECT_EQ(img.height, 800);
+      std::set<std::uint32_t> colours;
+      for (std::size_t i = 0; i < img.rgba.size(); i += 4) {
+        colours.insert(img.rgba[i] << 16 | img.rgba[i + 1] << 8 | img.rgba[i + 2]);
+      }
+      // White background, black axes and text, and each run's own colour at least.
+      EXPECT_GT(colours.size(), 3u) << f;
+    } else {
+      std::ifstream in(f);
+      const std::string svg = decode_references({std::istreambuf_iterator<char>(in), {}});
+      EXPECT_NE(svg.find("<svg"), std::string::npos) << f;
+      const bool xy = f.stem() == "xy";
+      for (const char* text : {xy ? "x (m)" : "t (s)", "lacr", "pi"}) {
+        EXPECT_NE(svg.find(text), std::string::npos) << f << " lacks '" << text << "'";
+      }
+    }
+  }
+}
+
+TEST(Plots, UnwritableOutputIsAnError) {
+  const fs::path d = dir("unwritable");
+  write_run(d / "a.csv", true, 0.5);
+  const std::vector<tr::RunLog> runs{tr::read_log_csv(d / "a.csv")};
+  EXPECT_THROW(tr::write_figures(runs, "/proc/no-such-dir/plots"), std::runtime_error);
+  EXPECT_THROW(tr::write_figures({}, d), std::runtime_error);
+}
