@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/commands.hpp"
+#include "sim/atomic_file.hpp"
 #include "sim/identify.hpp"
 #include "sim/profile.hpp"
 #include "sim/sim_backend.hpp"
@@ -69,8 +70,12 @@ void run(const IdentifyArgs& a) {
 
   if (!a.out.empty()) {
     std::filesystem::path out = a.out, csv = steps_path(out);
-    write_models_yaml(out, result);
-    write_steps_csv(csv, result);
+    // Both temporaries first, so a folder that cannot take them fails before either file lands.
+    AtomicFile yaml(out), steps(csv);
+    yaml.write(models_yaml(result.linear.model, result.angular.model));
+    steps.write(steps_csv(result));
+    steps.commit();
+    yaml.commit();
     std::printf("wrote %s and %s\n", out.string().c_str(), csv.string().c_str());
   }
 }

@@ -53,7 +53,7 @@ int run_command(const RunArgs& a) {
   for (const auto& f : recording.files()) std::printf("recorded: %s\n", f.c_str());
   if (outcome.status == RunStatus::interrupted) {
     std::fprintf(stderr, "tracklab: run interrupted at t = %.1f s; the robot was stopped\n",
-                 outcome.rows.empty() ? 0.0 : outcome.rows.back().t);
+                 outcome.last_t);
     return 130;
   }
   if (outcome.status == RunStatus::failed)

@@ -119,19 +119,6 @@ void prepare_output_dir(const fs::path& out_dir) {
     throw std::runtime_error(out_dir.string() + ": the output folder is not writable");
 }
 
-void write_run_outputs(const fs::path& out_dir, const PreparedRun& run, const RunOutcome& outcome) {
-  AtomicFile log(out_dir / "log.csv");
-  log.write(log_csv_header());
-  log.write("\n");
-  for (const LogRow& row : outcome.rows) {
-    log.write(format_log_row(row));
-    log.write("\n");
-  }
-  log.commit();
-  write_file_atomically(out_dir / "metrics.json", metrics_to_json(outcome.metrics));
-  write_file_atomically(out_dir / "run.yaml", to_yaml(run.scenario));
-}
-
 std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
                                      const std::vector<fs::path>& out_dirs, Recording* recording) {
   for (const fs::path& dir : out_dirs)
@@ -144,6 +131,13 @@ std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
     label += (label.empty() ? "" : ",") + r->scenario.controller.name;
   }
   std::vector<RunOutcome> outcomes(runs.size());
+  std::vector<std::unique_ptr<AtomicFile>> logs(runs.size());
+  for (std::size_t i = 0; i < runs.size() && i < out_dirs.size(); ++i) {
+    if (out_dirs[i].empty()) continue;
+    logs[i] = std::make_unique<AtomicFile>(out_dirs[i] / "log.csv");
+    logs[i]->write(log_csv_header());
+    logs[i]->write("\n");
+  }
   const bool shared_advance = recording && recording->captures();
   {
     Progress progress(label, runs.empty() ? 0 : runs.front()->config.duration);
@@ -160,7 +154,8 @@ std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
       for (std::size_t i = 0; i < loops.size(); ++i) {
         if (loops[i]->done()) continue;
         if (auto row = loops[i]->step()) {
-          outcomes[i].rows.push_back(*row);
+          outcomes[i].last_t = row->t;
+          if (logs[i]) logs[i]->write(format_log_row(*row) + "\n");
           if (recording) recording->on_row(i, *row);
           progress.update(row->t);
         }
@@ -181,8 +176,10 @@ std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
     outcomes[i].status = loops[i]->status();
     outcomes[i].error = loops[i]->error();
     outcomes[i].metrics = loops[i]->metrics();
-    if (i < out_dirs.size() && !out_dirs[i].empty())
-      write_run_outputs(out_dirs[i], *runs[i], outcomes[i]);
+    if (!logs[i]) continue;
+    logs[i]->commit();
+    write_file_atomically(out_dirs[i] / "metrics.json", metrics_to_json(outcomes[i].metrics));
+    write_file_atomically(out_dirs[i] / "run.yaml", to_yaml(runs[i]->scenario));
   }
   return outcomes;
 }

@@ -48,7 +48,7 @@ struct RunOutcome {
   RunStatus status = RunStatus::running;
   std::string error;
   Metrics metrics;
-  std::vector<LogRow> rows;
+  double last_t = 0;  // s, time of the last logged period
 };
 
 class Recording;
@@ -56,14 +56,11 @@ class Recording;
 // Runs side by side, one control period each in turn, to the end, to Ctrl-C or to a failure
 // (a failed run stops its robot; the others go on). With `recording`, the periods pass through
 // it so every robot appears in the same frames. Writes each run's log.csv, metrics.json and
-// run.yaml into out_dirs[i] (none where it is empty).
+// run.yaml into out_dirs[i] (none where it is empty): the log streams to log.csv.tmp and every
+// file appears under its name only once the run has ended, whichever way it ended.
 std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
                                      const std::vector<std::filesystem::path>& out_dirs,
                                      Recording* recording = nullptr);
-
-// Writes a finished (or stopped) run's three files atomically into out_dir.
-void write_run_outputs(const std::filesystem::path& out_dir, const PreparedRun& run,
-                       const RunOutcome& outcome);
 
 // Creates out_dir (and parents) and checks it is writable; throws naming it otherwise.
 void prepare_output_dir(const std::filesystem::path& out_dir);

@@ -111,12 +111,10 @@ std::string models_yaml(const FopdtModel& linear, const FopdtModel& angular) {
 }
 
 void write_models_yaml(const std::filesystem::path& file, const IdentifyResult& result) {
-  std::string text = "# FOPDT models identified by `tracklab identify` (k: 1, tau: s, t0: s)\n" +
-                     models_yaml(result.linear.model, result.angular.model);
-  write_file_atomically(file, text);
+  write_file_atomically(file, models_yaml(result.linear.model, result.angular.model));
 }
 
-void write_steps_csv(const std::filesystem::path& file, const IdentifyResult& result) {
+std::string steps_csv(const IdentifyResult& result) {
   std::ostringstream os;
   os << std::setprecision(9) << "channel,t,t_from_step,command,response\n";
   for (const StepRecord* rec : {&result.linear, &result.angular}) {
@@ -125,7 +123,11 @@ void write_steps_csv(const std::filesystem::path& file, const IdentifyResult& re
          << rec->command[i] << ',' << rec->response[i] << '\n';
     }
   }
-  write_file_atomically(file, os.str());
+  return os.str();
+}
+
+void write_steps_csv(const std::filesystem::path& file, const IdentifyResult& result) {
+  write_file_atomically(file, steps_csv(result));
 }
 
 }  // namespace tracklab

@@ -49,6 +49,9 @@ IdentifyResult identify(Backend& backend, const IdentifyOptions& options = {});
 // controllers read.
 std::string models_yaml(const FopdtModel& linear, const FopdtModel& angular);
 
+// The raw steps as CSV text: channel,t,t_from_step,command,response (SI), one row per report.
+std::string steps_csv(const IdentifyResult& result);
+
 // Writes the models as YAML and the raw steps as CSV (channel,t,t_from_step,command,response);
 // each file atomically, so a failure never leaves a half-written one.
 void write_models_yaml(const std::filesystem::path& file, const IdentifyResult& result);

@@ -15,7 +15,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <mutex>
-#include <regex>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -104,19 +104,33 @@ bool positive_definite(const Eigen::Matrix3d& inertia) {
 // urdfdom reads some numbers leniently ("nan" as a mass becomes 0): check every numeric
 // attribute's tokens ourselves before it sees them.
 void check_numbers(const std::string& xml, const std::filesystem::path& file) {
-  static const std::regex attr(
-      R"re(\b(xyz|rpy|value|i[xyz][xyz]|size|radius|length|lower|upper|effort|velocity|damping|friction|rgba|scale)\s*=\s*("([^"]*)"|'([^']*)'))re");
-  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), attr); it != std::sregex_iterator();
-       ++it) {
-    const std::string value = (*it)[3].matched ? (*it)[3].str() : (*it)[4].str();
+  static const std::set<std::string> numeric = {
+      "xyz",    "rpy",      "value",   "ixx",      "ixy",    "ixz",   "iyy",
+      "iyz",    "izz",      "size",    "radius",   "length", "lower", "upper",
+      "effort", "velocity", "damping", "friction", "rgba",   "scale"};
+  // Each attribute: NAME = "VALUE" (or 'VALUE'); a plain scan, no XML semantics needed.
+  for (size_t eq = xml.find('='); eq != std::string::npos; eq = xml.find('=', eq + 1)) {
+    size_t e = eq;
+    while (e > 0 && std::isspace(static_cast<unsigned char>(xml[e - 1]))) --e;
+    size_t b = e;
+    while (b > 0 && (std::isalnum(static_cast<unsigned char>(xml[b - 1])) || xml[b - 1] == '_'))
+      --b;
+    size_t q = eq + 1;
+    while (q < xml.size() && std::isspace(static_cast<unsigned char>(xml[q]))) ++q;
+    if (b == e || q >= xml.size() || (xml[q] != '"' && xml[q] != '\'')) continue;
+    const size_t close = xml.find(xml[q], q + 1);
+    if (close == std::string::npos) return;  // malformed: urdfdom will say so
+    const std::string name = xml.substr(b, e - b);
+    if (!numeric.count(name)) continue;
+    const std::string value = xml.substr(q + 1, close - q - 1);
     std::istringstream tokens(value);
     std::string tok;
     while (tokens >> tok) {
       char* end = nullptr;
       const double v = std::strtod(tok.c_str(), &end);
       if (end == tok.c_str() || *end != '\0' || !std::isfinite(v)) {
-        const auto line = 1 + std::count(xml.begin(), xml.begin() + it->position(), '\n');
-        fail(file, "line " + std::to_string(line) + ": " + (*it)[1].str() + "=\"" + value +
+        const auto line = 1 + std::count(xml.begin(), xml.begin() + static_cast<long>(b), '\n');
+        fail(file, "line " + std::to_string(line) + ": " + name + "=\"" + value +
                        "\": expected finite numbers");
       }
     }

@@ -333,21 +333,23 @@ void ArcosBackend::stop() noexcept {
   if (stopped_) return;
   stopped_ = true;
   if (!opt_.dry_run && !io_) return;
-  // Each send on its own: a dead link must not skip the rest, and nothing may throw out of here.
-  for (auto f : {command(cmd::kVel, 0), command(cmd::kRVel, 0), command(cmd::kEnable, 0),
-                 command(cmd::kClose)}) {
-    ++stats_.sent;
-    try {
-      if (opt_.dry_run) {
-        --stats_.sent;
-        send(f);
-      } else {
-        io_->write(f, milliseconds(200));
+  // Each packet on its own: a dead link must not skip the rest, and nothing may leave here.
+  try {
+    for (const auto& f : {command(cmd::kVel, 0), command(cmd::kRVel, 0), command(cmd::kEnable, 0),
+                          command(cmd::kClose)}) {
+      try {
+        if (opt_.dry_run) {
+          send(f);
+        } else {
+          ++stats_.sent;
+          io_->write(f, milliseconds(200));
+        }
+      } catch (...) {
       }
-    } catch (...) {
     }
+    if (io_) io_->close();
+  } catch (...) {
   }
-  if (io_) io_->close();
 }
 
 ArcosBackend::Stats ArcosBackend::stats() const {

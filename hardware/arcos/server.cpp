@@ -115,7 +115,8 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
   auto need_int = [&]() {
     if (a.kind == Argument::Kind::kInt) return true;
     ++counters_.malformed;
-    if (log_) log_("dropped " + command_name(id) + ": expected an integer argument");
+    if (log_ && (counters_.malformed <= 10 || counters_.malformed % 1000 == 0))
+      log_("dropped " + command_name(id) + ": expected an integer argument");
     return false;
   };
   ++counters_.commands;
@@ -244,7 +245,10 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
     default:
       --counters_.commands;
       ++counters_.unknown;
-      if (log_) log_("ignored unknown command " + std::to_string(id));
+      // Logged, but not without bound: a hostile client must not flood the log.
+      if (log_ && (counters_.unknown <= 10 || counters_.unknown % 1000 == 0))
+        log_("ignored unknown command " + std::to_string(id) + " (" +
+             std::to_string(counters_.unknown) + " so far)");
       break;
   }
 }
@@ -393,9 +397,9 @@ void Server::drop(Slot& s, const std::string& why, bool bad_input, bool line_dea
 }
 
 void Server::flush(Slot& s) {
-  if (!s.conn || s.out.empty()) return;
+  if (!s.conn) return;
   try {
-    s.conn->write(s.out, std::chrono::milliseconds(500));
+    if (!s.out.empty()) s.conn->write(s.out, std::chrono::milliseconds(500));
     s.out.clear();
   } catch (const TransportError& e) {
     drop(s, e.what(), false, true);

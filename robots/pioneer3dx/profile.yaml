@@ -34,19 +34,21 @@ firmware:
   max_duty: 1.0               # PWM full scale (CONFIG PwmMax)
 
   trans_accel: 0.3            # m/s^2; ARCOS/MobileSim default TransAccel 300 mm/s^2 (p3dx doc);
-                              #   a 0.3 m/s step ramps in 1 s, which a FOPDT fit reads as tau ~0.5 s (paper)
+                              #   a 0.3 m/s step ramps in 1 s; the two-point reading of a ramp of
+                              #   length T is tau = 0.52 T: the paper's 0.5 s
   trans_decel: 0.3            # m/s^2; TransDecel 300 mm/s^2 (ARCOS doc)
   rot_accel: 1.7453292519943295  # rad/s^2 = 100 deg/s^2, RotAccel default (p3dx doc); a 0.5 rad/s
-                                 #   step ramps in 0.29 s, read as tau ~0.15 s (paper)
+                                 #   step ramps in 0.29 s, read (0.52 T) as the paper's 0.15 s
   rot_decel: 1.7453292519943295  # rad/s^2 = 100 deg/s^2, RotDecel default (ARCOS doc)
   trans_vel_max: 1.0          # m/s; SETV default, MobileSim TransVelMax 1000 mm/s (ARCOS doc)
   rot_vel_max: 1.7453292519943295  # rad/s = 100 deg/s; MobileSim RotVelMax (ARCOS doc)
   trans_vel_top: 1.2          # m/s; absolute top: the wheel limit 1.2 m/s (p3dx doc) this motor holds
   rot_vel_top: 5.235987755982989  # rad/s = 300 deg/s; lower end of ARCOS RotVelTop (p3dx doc)
 
-  trans_latency: 0.05         # s; host link + command parsing. First value so the linear t0 comes out
-                              #   at the paper's 0.22 s: 0.05 + 0.05 (report window) + ~0.1 (ramp)
-  rot_latency: 0.23           # s; the paper's t0_w = 0.32 s less the 0.05 s window and ~0.03 s ramp
+  trans_latency: 0.05         # s; host link + command parsing, set so the two-point t0 is the paper's
+                              #   0.22 s: 0.05 + 0.05 (half the report window) + 0.02 (wheel loop
+                              #   lag) + 0.11 T (a ramp's apparent dead time, T = 1 s)
+  rot_latency: 0.23           # s; likewise for t0_w = 0.32 s: 0.23 + 0.05 + 0.02 + 0.11 x 0.29 s
                               # Check (tests/sim/sim_physics_identify_test.cpp, two-point fit on the
                               #   Bullet robot): linear k 1.00, tau 0.52, t0 0.22 s; angular k 1.00,
                               #   tau 0.16, t0 0.31 s against the paper's 0.5/0.22 and 0.15/0.32.

@@ -1,0 +1,9 @@
+# End-to-end tests: the run loop on the Bullet robot in-process, and the `tracklab` command run
+# as a user runs it.
+tracklab_add_gtests(tracklab_sim)
+file(GLOB app_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+foreach(src ${app_tests})
+  get_filename_component(name ${src} NAME_WE)
+  add_dependencies(${name} tracklab tracklab_controllers)
+  target_compile_definitions(${name} PRIVATE TRACKLAB_EXE="$<TARGET_FILE:tracklab>")
+endforeach()
