@@ -22,7 +22,10 @@ namespace {
 struct IdentifyArgs {
   std::string profile = std::string(TRACKLAB_SOURCE_DIR) + "/robots/pioneer3dx/profile.yaml";
   std::string out;
-  std::string method = "least-squares";
+  // The paper reads its models off the reaction curve: the two-point method is that reading.
+  // Least squares fits an exponential to what is really a rate-limited ramp (the firmware's
+  // acceleration profile) and reads a shorter tau and a longer t0; it is shown beside.
+  std::string method = "two-point";
   IdentifyOptions options;
   double floor_friction = WorldParams{}.floor.friction;
 };
@@ -34,10 +37,11 @@ std::filesystem::path steps_path(const std::filesystem::path& out) {
   return p.string() + "-steps.csv";
 }
 
-void print_row(const char* channel, const StepRecord& r, const FopdtModel& paper) {
+void print_row(const char* channel, const StepRecord& r, const FopdtModel& other,
+               const FopdtModel& paper) {
   std::printf("%-8s  %7.3f %7.3f %7.3f   %7.3f %7.3f %7.3f   %7.3f %7.3f %7.3f\n", channel,
-              r.model.k, r.model.tau, r.model.t0, r.fit.two_point.k, r.fit.two_point.tau,
-              r.fit.two_point.t0, paper.k, paper.tau, paper.t0);
+              r.model.k, r.model.tau, r.model.t0, other.k, other.tau, other.t0, paper.k, paper.tau,
+              paper.t0);
 }
 
 void run(const IdentifyArgs& a) {
@@ -61,12 +65,14 @@ void run(const IdentifyArgs& a) {
 
   std::printf("FOPDT models of %s (steps: v %.3g m/s, w %.3g rad/s; method %s)\n",
               backend.name().c_str(), options.v_step, options.w_step, a.method.c_str());
-  std::printf("%-8s  %-23s   %-23s   %-23s\n", "", "identified", "two-point reading",
-              "profile (paper)");
+  const bool two_point = options.method == FitMethod::two_point;
+  std::printf("%-8s  %-23s   %-23s   %-23s\n", "", ("identified (" + a.method + ")").c_str(),
+              two_point ? "least squares" : "two-point reading", "profile (paper)");
   std::printf("%-8s  %7s %7s %7s   %7s %7s %7s   %7s %7s %7s\n", "channel", "k", "tau [s]",
               "t0 [s]", "k", "tau [s]", "t0 [s]", "k", "tau [s]", "t0 [s]");
-  print_row("linear", result.linear, profile.linear);
-  print_row("angular", result.angular, profile.angular);
+  auto other = [&](const StepRecord& r) { return two_point ? r.fit.model : r.fit.two_point; };
+  print_row("linear", result.linear, other(result.linear), profile.linear);
+  print_row("angular", result.angular, other(result.angular), profile.angular);
 
   if (!a.out.empty()) {
     std::filesystem::path out = a.out, csv = steps_path(out);
@@ -99,7 +105,7 @@ void add_identify_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--floor-friction", args->floor_friction, "Floor Coulomb friction coefficient")
       ->capture_default_str();
-  cmd->add_option("--method", args->method, "least-squares (refined) or two-point")
+  cmd->add_option("--method", args->method, "two-point (the reaction-curve reading, default) or least-squares")
       ->capture_default_str();
   cmd->callback([args] { run(*args); });
 }

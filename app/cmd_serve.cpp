@@ -21,12 +21,79 @@
 #include "sim/firmware.hpp"
 #include "sim/motor.hpp"
 #include "sim/profile.hpp"
+#include "sim/robot.hpp"
+#include "sim/world.hpp"
 
 namespace tracklab::app {
 
 namespace {
 
-// Stand-in drive train until the Bullet SimBackend lands: the profile's real Firmware and Motor
+// The firmware's numbers as the ARCOS server wants them.
+arcos::RobotCaps caps_of(const FirmwareParams& f) {
+  arcos::RobotCaps c;
+  c.trans_vel_top = f.trans_vel_top;
+  c.rot_vel_top = f.rot_vel_top;
+  c.trans_vel_max = f.trans_vel_max;
+  c.rot_vel_max = f.rot_vel_max;
+  c.trans_accel = f.trans_accel;
+  c.trans_decel = f.trans_decel;
+  c.rot_accel = f.rot_accel;
+  c.rot_decel = f.rot_decel;
+  c.wheel_separation = f.wheel_separation;
+  c.ticks_per_m = f.encoder_ticks_per_rev / (2 * std::numbers::pi * f.wheel_radius_left);
+  c.watchdog_timeout = f.watchdog_timeout;
+  c.report_period = f.report_period;
+  return c;
+}
+
+// One Bullet robot (sim/robot.hpp) of a shared World, as the server sees it: the host's commands
+// go to its firmware at the world's time.
+class BulletRobot : public arcos::ServedRobot {
+ public:
+  BulletRobot(World& world, const RobotProfile& p, const Pose2& start)
+      : world_(world), robot_(world, p, SimRobotOptions{start, 1.0, 0.0, {}}) {}
+  arcos::RobotCaps caps() const override { return caps_of(robot_.firmware().params()); }
+  void command(const Twist2& cmd) override { robot_.firmware().command(world_.time(), cmd); }
+  void keepalive() override { robot_.firmware().keepalive(world_.time()); }
+  void enable(bool on) override { robot_.firmware().enable(on); }
+  void set_max_speeds(double v, double w) override { robot_.firmware().set_max_speeds(v, w); }
+  void set_accelerations(double ta, double td, double ra, double rd) override {
+    robot_.firmware().set_accelerations(ta, td, ra, rd);
+  }
+  void reset_odometry() override { robot_.firmware().reset_odometry(); }
+  void estop() override {
+    robot_.firmware().command(world_.time(), {0, 0});
+    robot_.firmware().enable(false);
+  }
+  RobotReport report() const override { return robot_.firmware().report(world_.time()); }
+  std::int64_t encoder_left() const override { return robot_.encoders().left; }
+  std::int64_t encoder_right() const override { return robot_.encoders().right; }
+  Pose2 true_pose() const { return robot_.true_pose(); }
+
+ private:
+  World& world_;
+  SimRobot robot_;
+};
+
+// N robots in one Bullet world, 3 m apart along y so they never meet by accident.
+class BulletWorld : public arcos::ServedWorld {
+ public:
+  BulletWorld(const RobotProfile& p, int n) : world_(std::make_unique<World>(WorldParams{})) {
+    for (int i = 0; i < n; ++i)
+      robots_.push_back(std::make_unique<BulletRobot>(*world_, p, Pose2{0, 3.0 * i, 0}));
+  }
+  std::size_t robot_count() const override { return robots_.size(); }
+  arcos::ServedRobot& robot(std::size_t i) override { return *robots_.at(i); }
+  double time() const override { return world_->time(); }
+  double step_period() const override { return world_->dt(); }
+  void advance() override { world_->step(); }
+
+ private:
+  std::unique_ptr<World> world_;  // declared first: outlives the robots, which unhook from it
+  std::vector<std::unique_ptr<BulletRobot>> robots_;
+};
+
+// A fast drive train without Bullet (`--physics firmware`): the profile's real Firmware and Motor
 // on each wheel, each wheel carrying half the robot's mass at its rim (no slip, no coupling).
 // The firmware sees encoder ticks and returns duties exactly as it would in the physics world.
 class FirmwareRobot : public arcos::ServedRobot {
@@ -36,23 +103,7 @@ class FirmwareRobot : public arcos::ServedRobot {
   explicit FirmwareRobot(const RobotProfile& p, const double* clock)
       : p_(p), fw_(p.firmware), motor_(p.motor), clock_(clock) {}
 
-  arcos::RobotCaps caps() const override {
-    const FirmwareParams& f = fw_.params();
-    arcos::RobotCaps c;
-    c.trans_vel_top = f.trans_vel_top;
-    c.rot_vel_top = f.rot_vel_top;
-    c.trans_vel_max = f.trans_vel_max;
-    c.rot_vel_max = f.rot_vel_max;
-    c.trans_accel = f.trans_accel;
-    c.trans_decel = f.trans_decel;
-    c.rot_accel = f.rot_accel;
-    c.rot_decel = f.rot_decel;
-    c.wheel_separation = f.wheel_separation;
-    c.ticks_per_m = f.encoder_ticks_per_rev / (2 * std::numbers::pi * f.wheel_radius_left);
-    c.watchdog_timeout = f.watchdog_timeout;
-    c.report_period = f.report_period;
-    return c;
-  }
+  arcos::RobotCaps caps() const override { return caps_of(fw_.params()); }
   void command(const Twist2& cmd) override { fw_.command(*clock_, cmd); }
   void keepalive() override { fw_.keepalive(*clock_); }
   void enable(bool on) override { fw_.enable(on); }
@@ -127,9 +178,12 @@ void on_signal(int) {
 }  // namespace
 
 // The served world for a profile: exposed for the end-to-end tests (tests/hardware/arcos_sim_*).
-std::unique_ptr<arcos::ServedWorld> make_served_world(const RobotProfile& profile, int robots) {
+std::unique_ptr<arcos::ServedWorld> make_served_world(const RobotProfile& profile, int robots,
+                                                      const std::string& physics) {
   if (robots < 1) throw std::invalid_argument("--robots must be at least 1");
-  return std::make_unique<FirmwareWorld>(profile, robots);
+  if (physics == "bullet") return std::make_unique<BulletWorld>(profile, robots);
+  if (physics == "firmware") return std::make_unique<FirmwareWorld>(profile, robots);
+  throw std::invalid_argument("--physics must be bullet or firmware, not '" + physics + "'");
 }
 
 void add_serve_command(CLI::App& app) {
@@ -140,6 +194,7 @@ void add_serve_command(CLI::App& app) {
     std::string profile = std::string(TRACKLAB_SOURCE_DIR) + "/robots/pioneer3dx/profile.yaml";
     std::string name = "tracklab";
     double duration = 0;
+    std::string physics = "bullet";
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub =
@@ -153,6 +208,10 @@ void add_serve_command(CLI::App& app) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   sub->add_option("--profile", o->profile, "Robot profile (YAML)")->check(CLI::ExistingFile);
+  sub->add_option("--physics", o->physics,
+                  "bullet: the full simulation; firmware: firmware and motors only, no physics")
+      ->check(CLI::IsMember({"bullet", "firmware"}))
+      ->capture_default_str();
   sub->add_option("--name", o->name, "Robot name in the SYNC2 reply")->capture_default_str();
   sub->add_option("--duration", o->duration,
                   "Stop after this many wall-clock seconds (0: run until Ctrl-C)")
@@ -162,7 +221,7 @@ void add_serve_command(CLI::App& app) {
     if (port + o->robots - 1 > 65535)
       throw std::invalid_argument("--listen port + --robots exceeds 65535");
     RobotProfile profile = load_profile(o->profile);
-    auto world = make_served_world(profile, o->robots);
+    auto world = make_served_world(profile, o->robots, o->physics);
     arcos::ServerOptions so;
     so.speed = o->speed;
     so.identity.name = o->name;

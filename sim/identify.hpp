@@ -11,8 +11,9 @@
 
 namespace tracklab {
 
-// Which estimate becomes the model: the least-squares refinement (default) or the plain
-// two-point reaction-curve reading (closer to a graphical reading of the curve).
+// Which estimate becomes the model: the two-point reaction-curve reading (default: the paper's
+// method) or its least-squares refinement. The firmware's acceleration profile makes the step
+// response a ramp, which least squares reads with a shorter tau and longer t0 than the paper.
 enum class FitMethod { least_squares, two_point };
 
 struct IdentifyOptions {
@@ -24,7 +25,7 @@ struct IdentifyOptions {
   double settle = 2.0;  // s at zero command before each step (and after the last)
   double record = 4.0;  // s recorded after each step: 8 tau of the slower (linear) channel
   double period = 0.1;  // s per control cycle: the Pioneer's report period
-  FitMethod method = FitMethod::least_squares;
+  FitMethod method = FitMethod::two_point;
 };
 
 // One channel's experiment: what was commanded and what the robot reported, per cycle.

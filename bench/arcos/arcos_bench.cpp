@@ -14,7 +14,8 @@
 #include "sim/profile.hpp"
 
 namespace tracklab::app {
-std::unique_ptr<arcos::ServedWorld> make_served_world(const RobotProfile& profile, int robots);
+std::unique_ptr<arcos::ServedWorld> make_served_world(const RobotProfile& profile, int robots,
+                                                      const std::string& physics);
 }
 
 namespace {
@@ -121,9 +122,9 @@ void BM_ServerCommandDispatch(benchmark::State& st) {
 BENCHMARK(BM_ServerCommandDispatch);
 
 // One robot, one simulated second as served: world steps, 10 reports, 10 VEL+RVEL pairs.
-void BM_ServeRobotSimSecond(benchmark::State& st) {
+void serve_sim_second(benchmark::State& st, const char* physics) {
   auto profile = load_profile(std::string(TRACKLAB_SOURCE_DIR) + "/robots/pioneer3dx/profile.yaml");
-  auto world = tracklab::app::make_served_world(profile, 1);
+  auto world = tracklab::app::make_served_world(profile, 1, physics);
   Session s(world->robot(0), Identity{}, false, nullptr);
   std::vector<std::uint8_t> out;
   for (std::uint8_t id : {0, 1, 2}) s.receive(command(id), 0, out);
@@ -143,7 +144,8 @@ void BM_ServeRobotSimSecond(benchmark::State& st) {
     out.clear();
   }
 }
-BENCHMARK(BM_ServeRobotSimSecond)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(serve_sim_second, bullet, "bullet")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(serve_sim_second, firmware, "firmware")->Unit(benchmark::kMicrosecond);
 
 // Console output plus a ratio table against the baseline, from the same run.
 class RatioReporter : public benchmark::ConsoleReporter {

@@ -1,5 +1,5 @@
-// ArcosBackend driving `tracklab serve`'s world (the profile's real Firmware model) over loopback
-// TCP: the firmware's ramp, latency and watchdog seen through the protocol.
+// ArcosBackend driving `tracklab serve`'s world (two Bullet robots in one World, each with the
+// profile's firmware) over loopback TCP: the ramp, latency and watchdog seen through the protocol.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -11,7 +11,8 @@
 #include "tests/hardware/arcos_raw_client.hpp"
 
 namespace tracklab::app {
-std::unique_ptr<arcos::ServedWorld> make_served_world(const RobotProfile& profile, int robots);
+std::unique_ptr<arcos::ServedWorld> make_served_world(const RobotProfile& profile, int robots,
+                                                      const std::string& physics);
 }
 
 namespace tracklab::arcos {
@@ -20,7 +21,7 @@ namespace {
 struct Served {
   RobotProfile profile =
       load_profile(std::string(TRACKLAB_SOURCE_DIR) + "/robots/pioneer3dx/profile.yaml");
-  std::unique_ptr<ServedWorld> world = app::make_served_world(profile, 2);
+  std::unique_ptr<ServedWorld> world = app::make_served_world(profile, 2, "bullet");
   std::unique_ptr<Server> server;
   std::atomic<bool> quit{false};
   std::thread th;
@@ -47,7 +48,7 @@ ArcosOptions at(int port) {
   return o;
 }
 
-TEST(ArcosSimE2E, VelMovesTheFirmwareRobotAtTheCommandedSpeed) {
+TEST(ArcosSimE2E, VelMovesTheSimulatedRobotAtTheCommandedSpeed) {
   Served s(2.0);
   ArcosBackend b(at(s.port0));
   const auto& f = s.profile.firmware;

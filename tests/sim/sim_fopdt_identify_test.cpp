@@ -180,7 +180,9 @@ TEST(Identify, FirmwareOnIdealWheelsGivesRampShapedModels) {
 
 TEST(Identify, WritesModelsYamlAndStepsCsv) {
   FopdtBackend robot({1.0, 0.5, 0.22}, {1.0, 0.15, 0.32});
-  IdentifyResult r = identify(robot);
+  IdentifyOptions o;
+  o.method = FitMethod::least_squares;  // exact on an exact FOPDT, so the file can be checked
+  IdentifyResult r = identify(robot, o);
   fs::path yaml = scratch("models.yaml"), csv = scratch("models-steps.csv");
   write_models_yaml(yaml, r);
   write_steps_csv(csv, r);
