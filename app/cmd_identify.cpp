@@ -105,7 +105,8 @@ void add_identify_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--floor-friction", args->floor_friction, "Floor Coulomb friction coefficient")
       ->capture_default_str();
-  cmd->add_option("--method", args->method, "two-point (the reaction-curve reading, default) or least-squares")
+  cmd->add_option("--method", args->method,
+                  "two-point (the reaction-curve reading, default) or least-squares")
       ->capture_default_str();
   cmd->callback([args] { run(*args); });
 }

@@ -28,11 +28,13 @@ const std::vector<ErrorComponents> kTable2Square = {{1.1445, 0.0926, 1.3743, 0.4
 const std::vector<ErrorComponents> kTable2Circle = {{0.5829, 1.8225, 2.2751, 5.5697},
                                                     {0.5336, 1.7816, 2.2417, 5.1885}};
 
-fs::path world(const char* name) { return fs::path(TRACKLAB_SOURCE_DIR) / "worlds" / name; }
+fs::path world(const char* name) {
+  return fs::path(TRACKLAB_SOURCE_DIR) / "worlds" / name;
+}
 
 int reproduce_command(const ReproduceArgs& a) {
-  if (a.what != "paper") throw std::runtime_error("reproduce: unknown experiment '" + a.what +
-                                                  "' (expected: paper)");
+  if (a.what != "paper")
+    throw std::runtime_error("reproduce: unknown experiment '" + a.what + "' (expected: paper)");
   std::optional<fs::path> models;
   if (!a.models.empty()) models = a.models;
   const fs::path out = a.out;
@@ -46,11 +48,20 @@ int reproduce_command(const ReproduceArgs& a) {
     const char* dir;
   };
   const Experiment experiments[] = {
-      {"Table 1: square, LACr vs conventional LACr", "paper-square.yaml", {"lacr", "lacr-kinematic"},
-       &kTable1Square, "table1-square"},
-      {"Table 2: square, PI vs LACr", "paper-square.yaml", {"pi", "lacr"}, &kTable2Square,
+      {"Table 1: square, LACr vs conventional LACr",
+       "paper-square.yaml",
+       {"lacr", "lacr-kinematic"},
+       &kTable1Square,
+       "table1-square"},
+      {"Table 2: square, PI vs LACr",
+       "paper-square.yaml",
+       {"pi", "lacr"},
+       &kTable2Square,
        "table2-square"},
-      {"Table 2: circle, PI vs LACr", "paper-circle.yaml", {"pi", "lacr"}, &kTable2Circle,
+      {"Table 2: circle, PI vs LACr",
+       "paper-circle.yaml",
+       {"pi", "lacr"},
+       &kTable2Circle,
        "table2-circle"},
   };
   std::string report;
@@ -76,8 +87,10 @@ int reproduce_command(const ReproduceArgs& a) {
     const auto& t1 = results[0].columns;
     const ErrorComponents &l = ise_of(t1[0].outcome.metrics, false),
                           &k = ise_of(t1[1].outcome.metrics, false);
-    for (auto [name, f] : {std::pair{"e_x", &ErrorComponents::e_x}, {"e_y", &ErrorComponents::e_y},
-                           {"e_v", &ErrorComponents::e_v}, {"e_w", &ErrorComponents::e_w}}) {
+    for (auto [name, f] : {std::pair{"e_x", &ErrorComponents::e_x},
+                           {"e_y", &ErrorComponents::e_y},
+                           {"e_v", &ErrorComponents::e_v},
+                           {"e_w", &ErrorComponents::e_w}}) {
       const double rel = std::abs(l.*f - k.*f) / std::max(std::abs(k.*f), 1e-12);
       char buf[128];
       std::snprintf(buf, sizeof buf, "Table 1 %s: lacr and lacr-kinematic within 25 %% (%.1f %%)",
@@ -113,8 +126,7 @@ int reproduce_command(const ReproduceArgs& a) {
 void add_reproduce_command(CLI::App& app) {
   auto a = std::make_shared<ReproduceArgs>();
   CLI::App* cmd = app.add_subcommand("reproduce", "Run a published experiment: `reproduce paper`");
-  cmd->add_option("experiment", a->what, "paper: Guevara et al. 2019, Tables 1 and 2")
-      ->required();
+  cmd->add_option("experiment", a->what, "paper: Guevara et al. 2019, Tables 1 and 2")->required();
   cmd->add_option("--out", a->out, "Output folder")->capture_default_str();
   cmd->add_option("--set", a->set, "Override a scenario key in every run: a.b=value");
   cmd->add_option("--models", a->models, "FOPDT models YAML written by `tracklab identify`")

@@ -45,10 +45,11 @@ int run_command(const RunArgs& a) {
   recording.plot({a.out}, {});
   const Metrics& m = outcome.metrics;
   const ErrorIndices& e = m.truth ? *m.truth : m.odometry;
-  std::printf("%s on %s: %zu periods, ISE%s e_x %.4g m^2, e_y %.4g m^2, e_v %.4g m^2/s^2, "
-              "e_w %.4g rad^2/s^2\n",
-              run.scenario.controller.name.c_str(), run.scenario.trajectory.name.c_str(), m.samples,
-              m.truth ? " (truth)" : " (odometry)", e.ise.e_x, e.ise.e_y, e.ise.e_v, e.ise.e_w);
+  std::printf(
+      "%s on %s: %zu periods, ISE%s e_x %.4g m^2, e_y %.4g m^2, e_v %.4g m^2/s^2, "
+      "e_w %.4g rad^2/s^2\n",
+      run.scenario.controller.name.c_str(), run.scenario.trajectory.name.c_str(), m.samples,
+      m.truth ? " (truth)" : " (odometry)", e.ise.e_x, e.ise.e_y, e.ise.e_v, e.ise.e_w);
   std::printf("outputs: %s/{log.csv,metrics.json,run.yaml}\n", a.out.c_str());
   for (const auto& f : recording.files()) std::printf("recorded: %s\n", f.c_str());
   if (outcome.status == RunStatus::interrupted) {
@@ -57,8 +58,10 @@ int run_command(const RunArgs& a) {
     return 130;
   }
   if (outcome.status == RunStatus::failed)
-    throw std::runtime_error(outcome.error + " (the robot was stopped; the log up to this point "
-                             "is in " + a.out + ")");
+    throw std::runtime_error(outcome.error +
+                             " (the robot was stopped; the log up to this point "
+                             "is in " +
+                             a.out + ")");
   return 0;
 }
 
@@ -81,7 +84,8 @@ void add_run_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--backend", a->backend, "sim | arcos");
   cmd->add_option("--serial", a->backend_options.serial, "arcos: serial device, e.g. /dev/ttyUSB0");
-  cmd->add_option("--connect", a->backend_options.connect, "arcos: HOST:PORT (default localhost:8101)");
+  cmd->add_option("--connect", a->backend_options.connect,
+                  "arcos: HOST:PORT (default localhost:8101)");
   cmd->add_flag("--dry-run", a->backend_options.dry_run,
                 "arcos: print the packets that would be sent, send nothing");
   add_recording_options(*cmd, a->recording);

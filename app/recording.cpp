@@ -37,8 +37,10 @@ struct Snapshot {
 };
 
 // Colours told apart in a legend, one per robot.
-const render::Rgba kPalette[] = {{0.10f, 0.35f, 0.90f, 1}, {0.05f, 0.60f, 0.20f, 1},
-                                 {0.85f, 0.45f, 0.00f, 1}, {0.55f, 0.15f, 0.75f, 1},
+const render::Rgba kPalette[] = {{0.10f, 0.35f, 0.90f, 1},
+                                 {0.05f, 0.60f, 0.20f, 1},
+                                 {0.85f, 0.45f, 0.00f, 1},
+                                 {0.55f, 0.15f, 0.75f, 1},
                                  {0.00f, 0.60f, 0.65f, 1}};
 
 std::pair<int, int> parse_resolution(const std::string& text) {
@@ -70,9 +72,15 @@ render::Shape to_shape(const UrdfMultiBody::PlacedVisual& pv, const fs::path& ur
   render::Shape s;
   const Geometry& g = pv.visual->geometry;
   switch (g.type) {
-    case Geometry::Type::Box: s.kind = render::Shape::Kind::box; break;
-    case Geometry::Type::Cylinder: s.kind = render::Shape::Kind::cylinder; break;
-    case Geometry::Type::Sphere: s.kind = render::Shape::Kind::sphere; break;
+    case Geometry::Type::Box:
+      s.kind = render::Shape::Kind::box;
+      break;
+    case Geometry::Type::Cylinder:
+      s.kind = render::Shape::Kind::cylinder;
+      break;
+    case Geometry::Type::Sphere:
+      s.kind = render::Shape::Kind::sphere;
+      break;
     case Geometry::Type::Mesh:
       s.kind = render::Shape::Kind::mesh;
       s.mesh = fs::path(g.mesh).is_absolute() ? g.mesh : (urdf_dir / g.mesh).string();
@@ -105,7 +113,8 @@ struct Recording::Impl {
     r.shapes.clear();
     for (const auto& pv : sims[i]->visuals()) r.shapes.push_back(to_shape(pv, dir));
     const Pose2 p = sims[i]->pose();
-    r.pose = Eigen::Translation3d(p.x, p.y, 0) * Eigen::AngleAxisd(p.theta, Eigen::Vector3d::UnitZ());
+    r.pose =
+        Eigen::Translation3d(p.x, p.y, 0) * Eigen::AngleAxisd(p.theta, Eigen::Vector3d::UnitZ());
     r.truth_trail.points.emplace_back(p.x, p.y);
   }
 
@@ -206,7 +215,9 @@ Recording::~Recording() {
   }
 }
 
-bool Recording::captures() const { return !impl_->sims.empty(); }
+bool Recording::captures() const {
+  return !impl_->sims.empty();
+}
 
 void Recording::on_row(std::size_t i, const LogRow& row) {
   Impl& m = *impl_;
@@ -268,6 +279,8 @@ void Recording::plot(const std::vector<fs::path>& run_dirs, const fs::path& comp
       impl_->files.push_back(f.string());
 }
 
-std::vector<std::string> Recording::files() const { return impl_->files; }
+std::vector<std::string> Recording::files() const {
+  return impl_->files;
+}
 
 }  // namespace tracklab::app

@@ -15,9 +15,9 @@ namespace tracklab::app {
 struct PreparedRun;
 
 struct RecordingOptions {
-  std::string video;                   // --video FILE.mp4
-  std::vector<std::string> snapshots;  // --snapshot T:FILE.png
-  std::string camera = "top-down";     // --camera top-down | follow | chase | fixed:P:T
+  std::string video;                    // --video FILE.mp4
+  std::vector<std::string> snapshots;   // --snapshot T:FILE.png
+  std::string camera = "top-down";      // --camera top-down | follow | chase | fixed:P:T
   std::string resolution = "1280x720";  // --resolution WxH
   int fps = 30;                         // --fps
   bool plots = true;                    // figures beside the logs (--no-plots to skip)

@@ -24,7 +24,9 @@ std::atomic<bool>& interrupted() {
 
 namespace {
 
-extern "C" void on_signal(int) { interrupted().store(true); }
+extern "C" void on_signal(int) {
+  interrupted().store(true);
+}
 
 // The FOPDT models a controller may declare as parameters, from an identify YAML or the profile.
 void fill_models(Scenario& s, const Controller& controller,
@@ -57,8 +59,8 @@ void fill_models(Scenario& s, const Controller& controller,
     const RobotProfile profile = load_profile(s.robot.profile);
     lin = profile.linear, ang = profile.angular;
   }
-  const std::pair<const char*, double> values[] = {{"k_v", lin.k},  {"tau_v", lin.tau},
-                                                   {"t0_v", lin.t0}, {"k_w", ang.k},
+  const std::pair<const char*, double> values[] = {{"k_v", lin.k},     {"tau_v", lin.tau},
+                                                   {"t0_v", lin.t0},   {"k_w", ang.k},
                                                    {"tau_w", ang.tau}, {"t0_w", ang.t0}};
   for (const auto& [name, value] : values) {
     bool declared = false;
@@ -113,7 +115,9 @@ PreparedRun prepare_run(const Scenario& scenario, const std::optional<fs::path>&
 void prepare_output_dir(const fs::path& out_dir) {
   std::error_code ec;
   fs::create_directories(out_dir, ec);
-  if (ec) throw std::runtime_error(out_dir.string() + ": cannot create the output folder: " + ec.message());
+  if (ec)
+    throw std::runtime_error(out_dir.string() +
+                             ": cannot create the output folder: " + ec.message());
   if (!fs::is_directory(out_dir)) throw std::runtime_error(out_dir.string() + ": not a folder");
   if (::access(out_dir.c_str(), W_OK) != 0)
     throw std::runtime_error(out_dir.string() + ": the output folder is not writable");
@@ -126,8 +130,8 @@ std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
   std::vector<std::unique_ptr<TrackingRun>> loops;
   std::string label;
   for (PreparedRun* r : runs) {
-    loops.push_back(std::make_unique<TrackingRun>(*r->backend, *r->controller, *r->reference,
-                                                  r->config));
+    loops.push_back(
+        std::make_unique<TrackingRun>(*r->backend, *r->controller, *r->reference, r->config));
     label += (label.empty() ? "" : ",") + r->scenario.controller.name;
   }
   std::vector<RunOutcome> outcomes(runs.size());

@@ -41,7 +41,8 @@ struct PreparedRun {
 
 // Loads the plugin, fills the FOPDT model parameters from `models` (a `tracklab identify` YAML)
 // or else the robot profile, configures the controller and builds the backend.
-PreparedRun prepare_run(const Scenario& scenario, const std::optional<std::filesystem::path>& models,
+PreparedRun prepare_run(const Scenario& scenario,
+                        const std::optional<std::filesystem::path>& models,
                         const BackendOptions& backend_options = {});
 
 struct RunOutcome {

@@ -1,6 +1,6 @@
 // The `tracklab` command as a user runs it: outputs, bit-identical replay, Ctrl-C, bad input.
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -98,16 +98,16 @@ TEST_F(Cli, UnknownKeyIsNamedAndNothingIsWritten) {
 }
 
 TEST_F(Cli, UnknownControllerParameterIsNamed) {
-  const Result r = tracklab("run --controller lacr --set controller.k_z=0.5 --out " +
-                            (dir_ / "a").string());
+  const Result r =
+      tracklab("run --controller lacr --set controller.k_z=0.5 --out " + (dir_ / "a").string());
   EXPECT_NE(r.rc, 0);
   EXPECT_NE(r.output.find("k_z"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "a"));
 }
 
 TEST_F(Cli, GainOutsideItsRangeIsRefused) {
-  const Result r = tracklab("run --controller lacr --set controller.k_x=1.5 --out " +
-                            (dir_ / "a").string());
+  const Result r =
+      tracklab("run --controller lacr --set controller.k_x=1.5 --out " + (dir_ / "a").string());
   EXPECT_NE(r.rc, 0);
   EXPECT_NE(r.output.find("k_x"), std::string::npos) << r.output;
 }
@@ -139,7 +139,8 @@ TEST_F(Cli, UnknownCameraIsRefused) {
   const Result r = tracklab("run --duration 2 --video " + (dir_ / "v.mp4").string() +
                             " --camera sideways --out " + (dir_ / "a").string());
   EXPECT_NE(r.rc, 0);
-  EXPECT_NE(r.output.find("top-down"), std::string::npos) << "lists the valid cameras: " << r.output;
+  EXPECT_NE(r.output.find("top-down"), std::string::npos)
+      << "lists the valid cameras: " << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "a/log.csv"));
 }
 
