@@ -42,6 +42,7 @@ int compare_command(const CompareArgs& a) {
       run_comparison(base.trajectory.name, base, controllers, models, a.out, a.recording);
   std::fputs(format_ise_table(c, a.truth).c_str(), stdout);
   std::printf("tables: %s/ise.csv, %s/ise.json\n", a.out.c_str(), a.out.c_str());
+  for (const auto& f : c.files) std::printf("  %s\n", f.c_str());
   int rc = 0;
   for (const auto& col : c.columns) {
     if (col.outcome.status == RunStatus::failed) {

@@ -17,6 +17,7 @@ namespace fs = std::filesystem;
 struct ReproduceArgs {
   std::string what = "paper", out = "runs/paper", models;
   std::vector<std::string> set;
+  bool videos = false;
   RecordingOptions recording;
 };
 
@@ -69,7 +70,7 @@ int reproduce_command(const ReproduceArgs& a) {
   for (const Experiment& e : experiments) {
     const Scenario s = load_scenario(world(e.scenario), a.set);
     RecordingOptions rec = a.recording;
-    if (!rec.video.empty()) rec.video = (out / e.dir / "race.mp4").string();
+    if (a.videos) rec.video = (out / e.dir / "race.mp4").string();
     results.push_back(run_comparison(e.title, s, e.controllers, models, out / e.dir, rec));
     const std::string table = format_ise_table(results.back(), false, e.paper);
     std::fputs(table.c_str(), stdout);
@@ -112,6 +113,11 @@ int reproduce_command(const ReproduceArgs& a) {
   write_file_atomically(out / "report.txt", report);
   std::printf("report: %s\n", (out / "report.txt").c_str());
   for (const auto& r : results)
+    for (const auto& f : r.files)
+      // The tables' own figures and videos; each run's folder has its figures too.
+      if (fs::path(f).parent_path().parent_path() == out)
+        std::printf("  %s\n", f.c_str());
+  for (const auto& r : results)
     for (const auto& c : r.columns)
       if (c.outcome.status == RunStatus::failed) {
         std::fprintf(stderr, "tracklab: %s failed: %s\n", c.controller.c_str(),
@@ -131,8 +137,12 @@ void add_reproduce_command(CLI::App& app) {
   cmd->add_option("--set", a->set, "Override a scenario key in every run: a.b=value");
   cmd->add_option("--models", a->models, "FOPDT models YAML written by `tracklab identify`")
       ->check(CLI::ExistingFile);
+  cmd->add_flag("--videos", a->videos,
+                "Record each table's race, all its controllers in one video: DIR/race.mp4");
   add_recording_options(*cmd, a->recording);
   cmd->callback([a] {
+    if (!a->recording.video.empty())
+      throw std::runtime_error("reproduce: use --videos (one video per table), not --video");
     const int rc = reproduce_command(*a);
     if (rc != 0) throw CLI::RuntimeError(rc);
   });

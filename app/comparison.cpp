@@ -105,6 +105,7 @@ Comparison run_comparison(const std::string& title, const Scenario& base,
   for (std::size_t i = 0; i < runs.size(); ++i)
     c.columns.push_back({prepared[i].scenario.controller.name, std::move(outcomes[i]), dirs[i]});
   write_tables(c, out_dir);
+  c.files = recording.files();
   return c;
 }
 

@@ -21,6 +21,7 @@ struct ComparisonColumn {
 struct Comparison {
   std::string title;
   std::vector<ComparisonColumn> columns;
+  std::vector<std::string> files;  // the video and the figures written for it
   bool complete() const;  // every run ran to its end
 };
 

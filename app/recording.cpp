@@ -196,6 +196,9 @@ Recording::Recording(const RecordingOptions& options, std::vector<PreparedRun*> 
     ro.video.file = options.video;
     ro.video.width = m.width, ro.video.height = m.height, ro.video.fps = options.fps;
     ro.render.camera = m.camera;
+    // 2x multisampling: smooth solid edges at about half the cost of the renderer's 4x default,
+    // which snapshots keep (bench/render measures both against the ffmpeg command line).
+    ro.render.samples = 2;
     try {
       render::validate(ro.video);
     } catch (const std::invalid_argument& e) {
