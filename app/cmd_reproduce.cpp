@@ -115,8 +115,7 @@ int reproduce_command(const ReproduceArgs& a) {
   for (const auto& r : results)
     for (const auto& f : r.files)
       // The tables' own figures and videos; each run's folder has its figures too.
-      if (fs::path(f).parent_path().parent_path() == out)
-        std::printf("  %s\n", f.c_str());
+      if (fs::path(f).parent_path().parent_path() == out) std::printf("  %s\n", f.c_str());
   for (const auto& r : results)
     for (const auto& c : r.columns)
       if (c.outcome.status == RunStatus::failed) {

@@ -30,6 +30,8 @@ void add_recording_options(CLI::App& cmd, RecordingOptions& o) {
 
 namespace {
 
+constexpr double kMarkerHeight = 0.30;  // m, above the Pioneer's top plate (~0.24 m)
+
 struct Snapshot {
   double t;
   fs::path file;
@@ -104,6 +106,7 @@ struct Recording::Impl {
   std::unique_ptr<render::Renderer> snapshot_renderer;
   std::vector<Snapshot> snapshots;
   render::Scene scene;
+  std::int64_t origin = 0;  // physics step at the run's t = 0 (a backend may settle before it)
   std::vector<std::string> files;
   bool finished = false;
 
@@ -115,6 +118,15 @@ struct Recording::Impl {
     const Pose2 p = sims[i]->pose();
     r.pose =
         Eigen::Translation3d(p.x, p.y, 0) * Eigen::AngleAxisd(p.theta, Eigen::Vector3d::UnitZ());
+    if (sims.size() > 1) {
+      // Identical robots race: a disc in the legend colour on each top plate tells them apart.
+      render::Shape disc;
+      disc.kind = render::Shape::Kind::cylinder;
+      disc.size = {0.12, 0.12, 0.01};
+      disc.color = r.color;
+      disc.pose = r.pose * Eigen::Translation3d(0, 0, kMarkerHeight + 0.005 * i);  // no z-fight
+      r.shapes.push_back(disc);
+    }
     r.truth_trail.points.emplace_back(p.x, p.y);
   }
 
@@ -172,6 +184,7 @@ Recording::Recording(const RecordingOptions& options, std::vector<PreparedRun*> 
     m.scene.robots.push_back(std::move(r));
   }
   m.scene.show_legend = runs.size() > 1;
+  m.origin = m.sims.front()->world().steps();
   for (std::size_t i = 0; i < runs.size(); ++i) {
     m.update_robot(i);
     m.scene.robots[i].truth_trail.points.clear();
@@ -239,7 +252,7 @@ void Recording::advance(double period) {
   // Every simulation steps the same integer number of physics steps per period; frames fall on
   // the physics step nearest their time.
   const double dt = m.sims.front()->world().dt();
-  const std::int64_t start = m.sims.front()->world().steps();
+  const std::int64_t start = m.sims.front()->world().steps() - m.origin;
   const std::int64_t end = start + std::llround(period / dt);
   std::int64_t at = start;
   const double frame = 1.0 / std::max(1, m.options.fps);

@@ -168,6 +168,7 @@ std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
         for (auto& l : loops) l->advance();
         continue;
       }
+      if (!running()) break;  // the last period ends the run: no time passes after it
       try {
         recording->advance(runs.front()->config.T);
       } catch (const std::exception& e) {

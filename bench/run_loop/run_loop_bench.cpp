@@ -17,8 +17,8 @@ using namespace tracklab;
 constexpr double kDuration = 60;
 
 Scenario scenario(const char* controller) {
-  return load_scenario({}, {std::string("controller.name=") + controller, "trajectory.name=square",
-                            "duration=60"});
+  return load_scenario(
+      {}, {std::string("controller.name=") + controller, "trajectory.name=square", "duration=60"});
 }
 
 void physics_only(benchmark::State& state) {

@@ -173,6 +173,27 @@ TEST_F(Cli, InterruptKeepsTheLogAndMarksMetrics) {
   EXPECT_FALSE(fs::exists(dir_ / "a/log.csv.tmp"));
 }
 
+// Recording splits each control period into frames; the physics steps are the same, so the log
+// must be too. The video lasts the run: 4 s at 10 fps plus the frame at t = 0.
+TEST_F(Cli, RecordingLeavesTheRunUnchanged) {
+  ASSERT_EQ(tracklab("run --duration 4 --no-plots --out " + (dir_ / "a").string()).rc, 0);
+  const std::string video = (dir_ / "v.mp4").string();
+  const Result r = tracklab("run --duration 4 --no-plots --video " + video +
+                            " --resolution 320x240 --fps 10 --out " + (dir_ / "b").string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  EXPECT_EQ(slurp(dir_ / "a/log.csv"), slurp(dir_ / "b/log.csv"));
+  FILE* p = popen(("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+                   "stream=codec_name,width,height,nb_read_frames -of csv=p=0 " +
+                   video)
+                      .c_str(),
+                  "r");
+  ASSERT_NE(p, nullptr);
+  char line[256] = {};
+  ASSERT_NE(std::fgets(line, sizeof line, p), nullptr);
+  pclose(p);
+  EXPECT_EQ(std::string(line), "h264,320,240,41\n");
+}
+
 TEST_F(Cli, CompareWritesThePaperShapedTable) {
   const Result r = tracklab("compare --controllers lacr,pi --config " + world("paper-square.yaml") +
                             " --duration 6 --no-plots --out " + dir_.string());
