@@ -1,5 +1,7 @@
 #include "app/backends.hpp"
 
+#include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "hardware/arcos/arcos_backend.hpp"
@@ -27,6 +29,26 @@ std::unique_ptr<Backend> make_backend(const Scenario& s, const Pose2& start_pose
     return std::make_unique<arcos::ArcosBackend>(arcos);
   }
   throw std::runtime_error("backend: unknown backend '" + s.backend + "' (expected sim or arcos)");
+}
+
+void check_period(Backend& backend, double T) {
+  double step = 0;
+  const char* what = "";
+  if (auto* sim = dynamic_cast<SimBackend*>(&backend)) {
+    step = sim->world().dt(), what = "physics steps";
+  } else if (auto* arcos = dynamic_cast<arcos::ArcosBackend*>(&backend)) {
+    step = arcos->config().sip_cycle > 0 ? arcos->config().sip_cycle * 1e-3 : 0.1;  // ms
+    what = "motor-report cycles";
+  } else {
+    return;
+  }
+  const double n = T / step;
+  if (std::llround(n) < 1 || std::abs(n - std::llround(n)) > 1e-6) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "T: %g s is not a whole number of the robot's %s (%g s)", T,
+                  what, step);
+    throw std::runtime_error(buf);
+  }
 }
 
 }  // namespace tracklab::app

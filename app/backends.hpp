@@ -11,4 +11,8 @@ namespace tracklab::app {
 std::unique_ptr<Backend> make_backend(const Scenario& scenario, const Pose2& start_pose,
                                       const BackendOptions& options);
 
+// Throws unless T is a whole number of the backend's own steps (physics steps in simulation,
+// motor-report cycles over ARCOS): otherwise the robot's time and the reference's drift apart.
+void check_period(Backend& backend, double T);
+
 }  // namespace tracklab::app

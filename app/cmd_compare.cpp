@@ -30,7 +30,7 @@ std::vector<std::string> split(const std::string& list) {
 int compare_command(const CompareArgs& a) {
   std::vector<std::string> o;
   if (!a.trajectory.empty()) o.push_back("trajectory.name=" + a.trajectory);
-  if (a.duration > 0) o.push_back("duration=" + std::to_string(a.duration));
+  if (a.duration > 0) o.push_back(set_number("duration", a.duration));
   o.insert(o.end(), a.set.begin(), a.set.end());
   const Scenario base = load_scenario(a.config, o);
   const auto controllers = split(a.controllers);

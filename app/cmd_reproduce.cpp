@@ -1,5 +1,6 @@
 // tracklab reproduce paper: the paper's Table 1 (lacr vs lacr-kinematic, square) and Table 2
 // (pi vs lacr, square and circle), our numbers beside the paper's.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -84,7 +85,10 @@ int reproduce_command(const ReproduceArgs& a) {
   auto check = [&](bool ok, const std::string& what) {
     checks += std::string(ok ? "  [ok]   " : "  [DIFF] ") + what + "\n";
   };
-  if (results.size() == 3) {
+  const bool all_complete =
+      results.size() == 3 &&
+      std::all_of(results.begin(), results.end(), [](const Comparison& c) { return c.complete(); });
+  if (all_complete) {
     const auto& t1 = results[0].columns;
     const ErrorComponents &l = ise_of(t1[0].outcome.metrics, false),
                           &k = ise_of(t1[1].outcome.metrics, false);

@@ -25,13 +25,14 @@ std::vector<std::string> overrides(const RunArgs& a) {
   std::vector<std::string> o;
   if (!a.controller.empty()) o.push_back("controller.name=" + a.controller);
   if (!a.trajectory.empty()) o.push_back("trajectory.name=" + a.trajectory);
-  if (a.duration > 0) o.push_back("duration=" + std::to_string(a.duration));
+  if (a.duration > 0) o.push_back(set_number("duration", a.duration));
   if (!a.backend.empty()) o.push_back("backend=" + a.backend);
   o.insert(o.end(), a.set.begin(), a.set.end());
   return o;
 }
 
 int run_command(const RunArgs& a) {
+  install_interrupt_handlers();  // before a real robot is connected and enabled
   const Scenario scenario = load_scenario(a.config, overrides(a));
   std::optional<std::filesystem::path> models;
   if (!a.models.empty()) models = a.models;
@@ -39,7 +40,6 @@ int run_command(const RunArgs& a) {
   // Everything that can be rejected is checked before the robot moves.
   prepare_output_dir(a.out);
   Recording recording(a.recording, {&run});
-  install_interrupt_handlers();
   const RunOutcome outcome = execute_runs({&run}, {a.out}, &recording).front();
   recording.finish();
   recording.plot({a.out}, {});

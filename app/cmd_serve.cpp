@@ -232,14 +232,19 @@ void add_serve_command(CLI::App& app) {
     std::fprintf(stderr, "serve: %d robot(s), speed %gx, profile %s; Ctrl-C stops\n", o->robots,
                  o->speed, o->profile.c_str());
     if (o->duration > 0) {
-      std::thread timer([d = o->duration] {
+      // jthread: joined even when run() throws, so an error is reported, not std::terminate.
+      std::jthread timer([d = o->duration] {
         auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(d);
         while (!g_stop && std::chrono::steady_clock::now() < end)
           std::this_thread::sleep_for(std::chrono::milliseconds(20));
         g_stop = true;
       });
-      server.run(g_stop);
-      timer.join();
+      try {
+        server.run(g_stop);
+      } catch (...) {
+        g_stop = true;
+        throw;
+      }
     } else {
       server.run(g_stop);
     }

@@ -1,6 +1,8 @@
 #include "app/comparison.hpp"
 
+#include <algorithm>
 #include <cstdio>
+#include <map>
 #include <sstream>
 
 #include "sim/atomic_file.hpp"
@@ -87,14 +89,31 @@ Comparison run_comparison(const std::string& title, const Scenario& base,
   std::vector<PreparedRun> prepared;
   prepared.reserve(controllers.size());
   std::vector<fs::path> dirs;
+  if (base.backend != "sim")
+    throw std::runtime_error(
+        "backend: compare races its controllers side by side in simulation; "
+        "run them one at a time on '" +
+        base.backend + "'");
+  std::map<std::string, bool> declared;  // controller.<param> -> some plugin takes it
+  for (const auto& kv : base.controller.params) declared[kv.first] = false;
   for (const std::string& name : controllers) {
     Scenario s = base;
     s.controller.name = name;
-    s.controller.params.clear();  // each plugin has its own parameters: start from its defaults
-    prepared.push_back(prepare_run(s, models));
+    // A --set controller.k_x=... goes to every plugin that declares k_x.
+    prepared.push_back(prepare_run(s, models, {}, true));
+    for (const auto& p : prepared.back().controller->params())
+      if (declared.count(p.name)) declared[p.name] = true;
     // A controller given by path gets its folder by file stem.
-    dirs.push_back(out_dir / fs::path(name).stem());
+    const fs::path dir = out_dir / fs::path(name).stem();
+    if (std::find(dirs.begin(), dirs.end(), dir) != dirs.end())
+      throw std::runtime_error("--controllers: '" + name + "' would share the folder " +
+                               dir.string() + " with another column");
+    dirs.push_back(dir);
   }
+  for (const auto& [param, used] : declared)
+    if (!used)
+      throw std::runtime_error("controller." + param +
+                               ": no controller of the comparison takes it");
   std::vector<PreparedRun*> runs;
   for (auto& p : prepared) runs.push_back(&p);
   prepare_output_dir(out_dir);
@@ -130,7 +149,10 @@ std::string format_ise_table(const Comparison& c, bool truth,
     std::snprintf(buf, sizeof buf, "%-5s %-10s", r.name, r.unit);
     o << buf;
     for (const auto& col : c.columns) {
-      std::snprintf(buf, sizeof buf, " %14.4f", ise_of(col.outcome.metrics, truth).*r.field);
+      if (truth && !col.outcome.metrics.truth)
+        std::snprintf(buf, sizeof buf, " %14s", "n/a");
+      else
+        std::snprintf(buf, sizeof buf, " %14.4f", ise_of(col.outcome.metrics, truth).*r.field);
       o << buf;
     }
     if (paper)

@@ -22,7 +22,7 @@ struct Comparison {
   std::string title;
   std::vector<ComparisonColumn> columns;
   std::vector<std::string> files;  // the video and the figures written for it
-  bool complete() const;  // every run ran to its end
+  bool complete() const;           // every run ran to its end
 };
 
 // Runs `base` with controller.name set to each of `controllers` into out_dir/<controller>/,

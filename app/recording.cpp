@@ -127,7 +127,6 @@ struct Recording::Impl {
       disc.pose = r.pose * Eigen::Translation3d(0, 0, kMarkerHeight + 0.005 * i);  // no z-fight
       r.shapes.push_back(disc);
     }
-    r.truth_trail.points.emplace_back(p.x, p.y);
   }
 
   void capture(double t) {
@@ -170,7 +169,9 @@ Recording::Recording(const RecordingOptions& options, std::vector<PreparedRun*> 
 
   // The scene: the reference over the run, one robot per run with its trails and colour.
   const PreparedRun& first = *runs.front();
-  const double T = first.config.T, duration = first.config.duration;
+  const double T = first.config.T;
+  // The run's last period is at round(duration / T) * T: a later snapshot would never be taken.
+  const double duration = std::llround(first.config.duration / T) * T;
   for (double t = 0; t <= duration + 1e-9; t += T / 4)
     m.scene.reference.points.push_back(first.reference->position(t));
   for (std::size_t i = 0; i < runs.size(); ++i) {
@@ -185,10 +186,7 @@ Recording::Recording(const RecordingOptions& options, std::vector<PreparedRun*> 
   }
   m.scene.show_legend = runs.size() > 1;
   m.origin = m.sims.front()->world().steps();
-  for (std::size_t i = 0; i < runs.size(); ++i) {
-    m.update_robot(i);
-    m.scene.robots[i].truth_trail.points.clear();
-  }
+  for (std::size_t i = 0; i < runs.size(); ++i) m.update_robot(i);
 
   for (const std::string& s : options.snapshots) {
     Snapshot snap = parse_snapshot(s);
@@ -239,7 +237,9 @@ void Recording::on_row(std::size_t i, const LogRow& row) {
   Impl& m = *impl_;
   if (m.sims.empty()) return;
   render::Robot& r = m.scene.robots[i];
+  // One trail point per control period, whether or not a frame falls in it.
   r.odometry_trail.points.emplace_back(row.x, row.y);
+  if (!std::isnan(row.x_true)) r.truth_trail.points.emplace_back(row.x_true, row.y_true);
   r.status.v_cmd = row.v_cmd, r.status.w_cmd = row.w_cmd;
   r.status.v = row.v, r.status.w = row.w;
   const double ex = row.x_ref - (std::isnan(row.x_true) ? row.x : row.x_true);
@@ -274,6 +274,10 @@ void Recording::finish() {
   Impl& m = *impl_;
   if (m.finished) return;
   m.finished = true;
+  for (const Snapshot& s : m.snapshots)
+    if (!s.done)
+      std::fprintf(stderr, "tracklab: snapshot %s at t = %g s not taken: the run ended before\n",
+                   s.file.c_str(), s.t);
   if (m.recorder) {
     m.recorder->finish();
     m.files.push_back(m.options.video);
@@ -282,17 +286,27 @@ void Recording::finish() {
 
 void Recording::plot(const std::vector<fs::path>& run_dirs, const fs::path& compare_dir) {
   if (!impl_->options.plots) return;
+  // Figures are a by-product: one that cannot be drawn (a run that failed before its first row)
+  // is reported and must not hide how the run itself ended.
+  auto draw = [&](const std::vector<render::RunLog>& logs, const fs::path& dir) {
+    try {
+      for (const auto& f : render::write_figures(logs, dir)) impl_->files.push_back(f.string());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "tracklab: figures in %s not drawn: %s\n", dir.c_str(), e.what());
+    }
+  };
   std::vector<render::RunLog> logs;
   for (const fs::path& dir : run_dirs) {
-    if (!fs::exists(dir / "log.csv")) continue;
-    render::RunLog log = render::read_log_csv(dir / "log.csv");
-    log.label = render::run_label(dir);
-    for (const auto& f : render::write_figures({log}, dir)) impl_->files.push_back(f.string());
-    logs.push_back(std::move(log));
+    try {
+      render::RunLog log = render::read_log_csv(dir / "log.csv");
+      log.label = render::run_label(dir);
+      draw({log}, dir);
+      logs.push_back(std::move(log));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "tracklab: figures of %s not drawn: %s\n", dir.c_str(), e.what());
+    }
   }
-  if (!compare_dir.empty() && logs.size() > 1)
-    for (const auto& f : render::write_figures(logs, compare_dir))
-      impl_->files.push_back(f.string());
+  if (!compare_dir.empty() && logs.size() > 1) draw(logs, compare_dir);
 }
 
 std::vector<std::string> Recording::files() const {

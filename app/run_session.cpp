@@ -76,6 +76,12 @@ void fill_models(Scenario& s, const Controller& controller,
 
 }  // namespace
 
+std::string set_number(const std::string& key, double value) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", value);
+  return key + "=" + buf;
+}
+
 void install_interrupt_handlers() {
   struct sigaction sa {};
   sa.sa_handler = on_signal;
@@ -85,12 +91,18 @@ void install_interrupt_handlers() {
 }
 
 PreparedRun prepare_run(const Scenario& scenario, const std::optional<fs::path>& models,
-                        const BackendOptions& backend_options) {
+                        const BackendOptions& backend_options, bool drop_undeclared) {
   PreparedRun run;
   run.scenario = scenario;
   Scenario& s = run.scenario;
   run.reference = make_trajectory(s.trajectory.name, s.trajectory.params);
   run.controller = std::make_unique<Controller>(Controller::load(s.controller.name));
+  if (drop_undeclared)
+    std::erase_if(s.controller.params, [&](const auto& kv) {
+      for (const auto& p : run.controller->params())
+        if (p.name == kv.first) return false;
+      return true;
+    });
   fill_models(s, *run.controller, models);
 
   // The robot starts on the first reference point, facing along the reference, unless offset.
@@ -105,6 +117,7 @@ PreparedRun prepare_run(const Scenario& scenario, const std::optional<fs::path>&
   run.config.pose_source = s.pose_source;
 
   run.backend = make_backend(s, run.config.start_pose, backend_options);
+  check_period(*run.backend, s.T);
   run.controller->configure(s.controller.params, s.T, run.backend->limits());
   s.controller.params.clear();
   for (const auto& [name, value] : run.controller->resolved_params())
@@ -150,42 +163,51 @@ std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
         if (!l->done()) return true;
       return false;
     };
-    while (running()) {
-      if (interrupted().load()) {
-        for (auto& l : loops) l->interrupt();
-        break;
-      }
-      for (std::size_t i = 0; i < loops.size(); ++i) {
-        if (loops[i]->done()) continue;
-        if (auto row = loops[i]->step()) {
-          outcomes[i].last_t = row->t;
-          if (logs[i]) logs[i]->write(format_log_row(*row) + "\n");
-          if (recording) recording->on_row(i, *row);
-          progress.update(row->t);
+    // Anything thrown here (a full disk, the recorder) ends every run the same way a backend
+    // error would: robots stopped, logs kept.
+    auto fail_all = [&](const std::string& why) {
+      for (auto& l : loops)
+        if (!l->done()) l->fail(why);
+    };
+    while (running()) try {
+        if (interrupted().load()) {
+          for (auto& l : loops) l->interrupt();
+          break;
         }
-      }
-      if (!shared_advance) {
-        for (auto& l : loops) l->advance();
-        continue;
-      }
-      if (!running()) break;  // the last period ends the run: no time passes after it
-      try {
+        for (std::size_t i = 0; i < loops.size(); ++i) {
+          if (loops[i]->done()) continue;
+          if (auto row = loops[i]->step()) {
+            outcomes[i].last_t = row->t;
+            if (logs[i]) logs[i]->write(format_log_row(*row) + "\n");
+            if (recording) recording->on_row(i, *row);
+            progress.update(row->t);
+          }
+        }
+        if (!shared_advance) {
+          for (auto& l : loops) l->advance();
+          continue;
+        }
+        if (!running()) break;  // the last period ends the run: no time passes after it
         recording->advance(runs.front()->config.T);
       } catch (const std::exception& e) {
-        for (auto& l : loops)
-          if (!l->done()) l->fail(e.what());
+        fail_all(e.what());
       }
-    }
   }
+  std::string write_errors;  // one run's files failing must not cost the others theirs
   for (std::size_t i = 0; i < runs.size(); ++i) {
     outcomes[i].status = loops[i]->status();
     outcomes[i].error = loops[i]->error();
     outcomes[i].metrics = loops[i]->metrics();
     if (!logs[i]) continue;
-    logs[i]->commit();
-    write_file_atomically(out_dirs[i] / "metrics.json", metrics_to_json(outcomes[i].metrics));
-    write_file_atomically(out_dirs[i] / "run.yaml", to_yaml(runs[i]->scenario));
+    try {
+      logs[i]->commit();
+      write_file_atomically(out_dirs[i] / "metrics.json", metrics_to_json(outcomes[i].metrics));
+      write_file_atomically(out_dirs[i] / "run.yaml", to_yaml(runs[i]->scenario));
+    } catch (const std::exception& e) {
+      write_errors += std::string(write_errors.empty() ? "" : "; ") + e.what();
+    }
   }
+  if (!write_errors.empty()) throw std::runtime_error(write_errors);
   return outcomes;
 }
 

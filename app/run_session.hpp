@@ -19,6 +19,9 @@
 
 namespace tracklab::app {
 
+// "key=value" for a number, exact (shortest round-trip digits), for building --set overrides.
+std::string set_number(const std::string& key, double value);
+
 // Set by SIGINT / SIGTERM once install_interrupt_handlers() ran; loops poll it.
 std::atomic<bool>& interrupted();
 void install_interrupt_handlers();
@@ -41,9 +44,11 @@ struct PreparedRun {
 
 // Loads the plugin, fills the FOPDT model parameters from `models` (a `tracklab identify` YAML)
 // or else the robot profile, configures the controller and builds the backend.
+// With drop_undeclared, controller.<param> keys this plugin does not declare are left out (a
+// comparison applies one scenario to plugins with different parameters).
 PreparedRun prepare_run(const Scenario& scenario,
                         const std::optional<std::filesystem::path>& models,
-                        const BackendOptions& backend_options = {});
+                        const BackendOptions& backend_options = {}, bool drop_undeclared = false);
 
 struct RunOutcome {
   RunStatus status = RunStatus::running;

@@ -72,7 +72,8 @@ TEST(Arcos, SquareThroughTheServerMatchesTheDirectSimulation) {
   const std::string log = slurp(dir / "arcos/log.csv");
   const std::string header = log.substr(0, log.find('\n'));
   EXPECT_EQ(header, slurp(dir / "sim/log.csv").substr(0, header.size()));
-  const std::string second_row = log.substr(log.find('\n') + 1, log.find('\n', log.find('\n') + 1));
+  const std::size_t row_start = log.find('\n') + 1;
+  const std::string second_row = log.substr(row_start, log.find('\n', row_start) - row_start);
   EXPECT_NE(second_row.find(",,,,"), std::string::npos) << second_row;
 
   const auto a = odometry_ise(dir / "arcos/metrics.json");

@@ -159,7 +159,7 @@ TEST_F(Cli, InterruptKeepsTheLogAndMarksMetrics) {
     _exit(127);
   }
   // Wait until the run is under way (its temporary log exists), then interrupt it.
-  for (int i = 0; i < 600 && !fs::exists(dir_ / "a/log.csv.tmp") && !fs::exists(dir_ / "a"); ++i)
+  for (int i = 0; i < 600 && !fs::exists(dir_ / "a/log.csv.tmp"); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   kill(pid, SIGINT);
