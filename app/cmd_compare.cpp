@@ -1,4 +1,5 @@
 // tracklab compare: the same scenario once per controller, and the ISE table.
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <sstream>
@@ -28,6 +29,7 @@ std::vector<std::string> split(const std::string& list) {
 }
 
 int compare_command(const CompareArgs& a) {
+  if (std::isnan(a.duration)) throw std::runtime_error("--duration: expected a number of seconds");
   std::vector<std::string> o;
   if (!a.trajectory.empty()) o.push_back("trajectory.name=" + a.trajectory);
   if (a.duration > 0) o.push_back(set_number("duration", a.duration));
@@ -41,6 +43,9 @@ int compare_command(const CompareArgs& a) {
   const Comparison c =
       run_comparison(base.trajectory.name, base, controllers, models, a.out, a.recording);
   std::fputs(format_ise_table(c, a.truth).c_str(), stdout);
+  if (!c.complete())
+    std::fprintf(stderr, "tracklab: the comparison did not run to its end: the table covers the "
+                         "periods that ran\n");
   std::printf("tables: %s/ise.csv, %s/ise.json\n", a.out.c_str(), a.out.c_str());
   for (const auto& f : c.files) std::printf("  %s\n", f.c_str());
   int rc = 0;

@@ -57,6 +57,17 @@ void run(const IdentifyArgs& a) {
   }
   if (!std::isfinite(a.floor_friction) || !(a.floor_friction > 0))
     throw std::runtime_error("--floor-friction: expected a positive number");
+  // The output files are opened (as temporaries) before the experiment, so a bad --out fails
+  // at once and a failure later leaves neither file behind.
+  std::unique_ptr<AtomicFile> yaml, steps;
+  std::filesystem::path out = a.out, csv;
+  if (!a.out.empty()) {
+    if (std::filesystem::is_directory(out))
+      throw std::runtime_error("--out " + a.out + ": is a folder; expected FILE.yaml");
+    csv = steps_path(out);
+    yaml = std::make_unique<AtomicFile>(out);
+    steps = std::make_unique<AtomicFile>(csv);
+  }
   SimOptions sim;
   sim.world.floor.friction = a.floor_friction;
   SimBackend backend(profile, sim);
@@ -74,14 +85,11 @@ void run(const IdentifyArgs& a) {
   print_row("linear", result.linear, other(result.linear), profile.linear);
   print_row("angular", result.angular, other(result.angular), profile.angular);
 
-  if (!a.out.empty()) {
-    std::filesystem::path out = a.out, csv = steps_path(out);
-    // Both temporaries first, so a folder that cannot take them fails before either file lands.
-    AtomicFile yaml(out), steps(csv);
-    yaml.write(models_yaml(result.linear.model, result.angular.model));
-    steps.write(steps_csv(result));
-    steps.commit();
-    yaml.commit();
+  if (yaml) {
+    yaml->write(models_yaml(result.linear.model, result.angular.model));
+    steps->write(steps_csv(result));
+    steps->commit();
+    yaml->commit();
     std::printf("wrote %s and %s\n", out.string().c_str(), csv.string().c_str());
   }
 }

@@ -66,8 +66,9 @@ void add_plot_command(CLI::App& app) {
   cmd->add_option("--out", args->out,
                   "Folder for the figures (default: DIR for one run, the runs' common parent "
                   "for several)");
-  cmd->add_option("--width", args->width, "PNG width in pixels")->check(CLI::Range(200, 8000));
-  cmd->add_option("--height", args->height, "PNG height in pixels")->check(CLI::Range(200, 8000));
+  cmd->add_option("--width", args->width, "PNG width in pixels")->check(CLI::Range(400, 8000));
+  // PLplot cannot lay out three stacked panels with their labels in less than ~300 px.
+  cmd->add_option("--height", args->height, "PNG height in pixels")->check(CLI::Range(400, 8000));
   cmd->callback([args] { plot_command(*args); });
 }
 

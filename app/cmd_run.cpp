@@ -1,4 +1,5 @@
 // tracklab run: one scenario, one controller, on the simulated robot or a real one.
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -32,10 +33,13 @@ std::vector<std::string> overrides(const RunArgs& a) {
 }
 
 int run_command(const RunArgs& a) {
+  if (std::isnan(a.duration)) throw std::runtime_error("--duration: expected a number of seconds");
   install_interrupt_handlers();  // before a real robot is connected and enabled
   const Scenario scenario = load_scenario(a.config, overrides(a));
   std::optional<std::filesystem::path> models;
   if (!a.models.empty()) models = a.models;
+  if ((!a.recording.video.empty() || !a.recording.snapshots.empty()) && scenario.backend != "sim")
+    throw std::runtime_error("--video/--snapshot: recording needs the simulated backend");
   PreparedRun run = prepare_run(scenario, models, a.backend_options);
   // Everything that can be rejected is checked before the robot moves.
   prepare_output_dir(a.out);

@@ -116,6 +116,11 @@ PreparedRun prepare_run(const Scenario& scenario, const std::optional<fs::path>&
   run.config.duration = s.duration;
   run.config.pose_source = s.pose_source;
 
+  // What needs no robot is checked before one is connected (and its motors enabled).
+  run.controller->resolve(s.controller.params);
+  if (s.pose_source == PoseSource::truth && s.backend != "sim")
+    throw std::runtime_error("pose_source: truth needs the simulated backend; '" + s.backend +
+                             "' has no ground truth");
   run.backend = make_backend(s, run.config.start_pose, backend_options);
   check_period(*run.backend, s.T);
   run.controller->configure(s.controller.params, s.T, run.backend->limits());

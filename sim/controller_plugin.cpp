@@ -351,7 +351,7 @@ std::vector<double> Controller::resolve(const ControllerParams& values) const {
                             p.unit + ", in " + p.range() + ")");
     if (v < p.min || v > p.max || (p.min_open && v == p.min) || (p.max_open && v == p.max))
       throw ControllerError(where + " = " + shortest(v) + " is outside " + p.range() +
-                            (p.unit.empty() ? "" : " " + p.unit));
+                            (p.unit.empty() || p.unit == "1" ? "" : " " + p.unit));
     out.push_back(v);
   }
   return out;

@@ -335,6 +335,9 @@ std::unique_ptr<Trajectory> load_csv_trajectory(const std::filesystem::path& fil
       if (fields.size() != 3)
         throw std::runtime_error(where() + "header has " + std::to_string(fields.size()) +
                                  " fields, expected 3 (t,x,y)");
+      // Columns are read by position: a header naming them in another order would be misread.
+      if (trim(fields[0]) != "t" || trim(fields[1]) != "x" || trim(fields[2]) != "y")
+        throw std::runtime_error(where() + "header must be t,x,y (columns are read in that order)");
       continue;
     }
     first = false;

@@ -1,10 +1,11 @@
 // What the run loop adds to physics: a 60-s square with each built-in controller through
 // TrackingRun (report, compute through the plugin ABI, command, log row formatting, metrics)
-// against SimBackend advancing the same 60 s under a constant command. Goal: at most 1.10.
+// against SimBackend replaying the same commands open loop. Goal: at most 1.10.
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "sim/scenario.hpp"
 #include "sim/sim_backend.hpp"
@@ -21,14 +22,36 @@ Scenario scenario(const char* controller) {
       {}, {std::string("controller.name=") + controller, "trajectory.name=square", "duration=60"});
 }
 
-void physics_only(benchmark::State& state) {
-  const Scenario s = scenario("lacr");
+// The commands a controller sends on the square, recorded once outside any timing.
+std::vector<Twist2> record_commands(const char* controller) {
+  const Scenario s = scenario(controller);
+  Controller ctl = Controller::load(controller);
+  auto reference = make_trajectory(s.trajectory.name, s.trajectory.params);
+  SimBackend sim(load_profile(s.robot.profile));
+  ctl.configure({}, s.T, sim.limits());
+  RunConfig config;
+  config.T = s.T;
+  config.duration = kDuration - s.T;
+  TrackingRun run(sim, ctl, *reference, config);
+  std::vector<Twist2> commands;
+  while (!run.done()) {
+    if (auto row = run.step()) commands.push_back({row->v_cmd, row->w_cmd});
+    run.advance();
+  }
+  return commands;
+}
+
+// Physics alone: the same robot driven open loop by the same command sequence, so the contact
+// work (straights, turns) is the same as in the closed-loop run it is compared with.
+void physics_only(benchmark::State& state, const char* controller) {
+  const Scenario s = scenario(controller);
   const RobotProfile profile = load_profile(s.robot.profile);
+  const std::vector<Twist2> commands = record_commands(controller);
   for (auto _ : state) {
     SimBackend sim(profile);
-    sim.write({0.3, 0.0});
-    for (int n = 0; n < 600; ++n) {
+    for (const Twist2& c : commands) {
       benchmark::DoNotOptimize(sim.read());
+      sim.write(c);
       sim.advance(s.T);
     }
   }
@@ -60,20 +83,20 @@ void full_run(benchmark::State& state, const char* controller) {
       benchmark::Counter(kDuration * state.iterations(), benchmark::Counter::kIsRate);
 }
 
-BENCHMARK(physics_only)->Unit(benchmark::kMillisecond)->MinTime(2.0);
-BENCHMARK_CAPTURE(full_run, lacr, "lacr")->Unit(benchmark::kMillisecond)->MinTime(2.0);
-BENCHMARK_CAPTURE(full_run, lacr_kinematic, "lacr-kinematic")
-    ->Unit(benchmark::kMillisecond)
-    ->MinTime(2.0);
-BENCHMARK_CAPTURE(full_run, pi, "pi")->Unit(benchmark::kMillisecond)->MinTime(2.0);
+#define TRACKLAB_RUN_BENCH(id, name)                                                      \
+  BENCHMARK_CAPTURE(physics_only, id, name)->Unit(benchmark::kMillisecond)->MinTime(2.0); \
+  BENCHMARK_CAPTURE(full_run, id, name)->Unit(benchmark::kMillisecond)->MinTime(2.0)
+TRACKLAB_RUN_BENCH(lacr, "lacr");
+TRACKLAB_RUN_BENCH(lacr_kinematic, "lacr-kinematic");
+TRACKLAB_RUN_BENCH(pi, "pi");
 
-// Prints each full run's CPU time as a ratio to physics_only's, measured in the same process.
+// Prints each full run's CPU time as a ratio to the physics_only just before it (same commands).
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
     ConsoleReporter::ReportRuns(runs);
     for (const Run& r : runs) {
-      if (r.run_name.function_name == "physics_only") {
+      if (r.run_name.function_name.rfind("physics_only", 0) == 0) {
         base_ = r.GetAdjustedCPUTime();
       } else if (base_ > 0) {
         std::printf("  %-28s %.3f x physics alone (goal <= 1.10)\n", r.benchmark_name().c_str(),
