@@ -207,9 +207,10 @@ Recording::Recording(const RecordingOptions& options, std::vector<PreparedRun*> 
     ro.video.file = options.video;
     ro.video.width = m.width, ro.video.height = m.height, ro.video.fps = options.fps;
     ro.render.camera = m.camera;
-    // 2x multisampling: smooth solid edges at about half the cost of the renderer's 4x default,
-    // which snapshots keep (bench/render measures both against the ffmpeg command line).
-    ro.render.samples = 2;
+    // Video frames without multisampling: lines, trails, grid and text stay anti-aliased (blended
+    // smooth lines); llvmpipe's multisampling costs the same at 2x as at 4x, 2.2x the ffmpeg
+    // encode alone against 0.9x without (bench/render). Snapshots keep the renderer's 4x.
+    ro.render.samples = 1;
     try {
       render::validate(ro.video);
     } catch (const std::invalid_argument& e) {

@@ -111,6 +111,7 @@ int main(int argc, char** argv) {
   const double base1 = ffmpeg_baseline(dir / "baseline.mp4", n, preset);
   const double msaa = record(dir / "msaa4.mp4", 640, 480, 4, n, preset);
   const double plain = record(dir / "samples1.mp4", 640, 480, 1, n, preset);
+  const double video = record(dir / "samples2.mp4", 640, 480, 2, n, preset);
   const double base2 = ffmpeg_baseline(dir / "baseline.mp4", n, preset);
   const double base = (base1 + base2) / 2;
   std::printf("frames: %d at 640x480, 30 fps, x264 preset %s\n", n, preset.c_str());
@@ -118,15 +119,19 @@ int main(int argc, char** argv) {
               n / base);
   std::printf("%-44s %8.3f s  %7.1f fps  ratio %.2f\n", "record, 4x multisampling (default)", msaa,
               n / msaa, msaa / base);
-  std::printf("%-44s %8.3f s  %7.1f fps  ratio %.2f\n", "record, samples=1 (smooth lines only)",
+  std::printf("%-44s %8.3f s  %7.1f fps  ratio %.2f\n", "record, samples=1 (smooth lines; --video)",
               plain, n / plain, plain / base);
+  std::printf("%-44s %8.3f s  %7.1f fps  ratio %.2f\n", "record, 2x multisampling", video,
+              n / video, video / base);
 
   const int n720 = std::max(30, n / 3);
   const double hd_msaa = record(dir / "hd_msaa4.mp4", 1280, 720, 4, n720, preset);
   const double hd_plain = record(dir / "hd_samples1.mp4", 1280, 720, 1, n720, preset);
-  std::printf("1280x720, %d frames: 4x multisampling %.1f fps, samples=1 %.1f fps\n", n720,
-              n720 / hd_msaa, n720 / hd_plain);
-  std::printf("goal: ratio <= 1.5 -> default %s, samples=1 %s\n",
-              msaa / base <= 1.5 ? "met" : "MISSED", plain / base <= 1.5 ? "met" : "MISSED");
+  const double hd_video = record(dir / "hd_samples2.mp4", 1280, 720, 2, n720, preset);
+  std::printf("1280x720, %d frames: 4x multisampling %.1f fps, 2x %.1f fps, samples=1 %.1f fps\n",
+              n720, n720 / hd_msaa, n720 / hd_video, n720 / hd_plain);
+  auto verdict = [&](double t) { return t / base <= 1.5 ? "met" : "MISSED"; };
+  std::printf("goal: ratio <= 1.5 -> 4x %s, 2x %s, samples=1 (the --video setting) %s\n",
+              verdict(msaa), verdict(video), verdict(plain));
   return 0;
 }
