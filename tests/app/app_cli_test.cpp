@@ -119,6 +119,20 @@ TEST_F(Cli, MissingControllerIsNamed) {
   EXPECT_FALSE(fs::exists(dir_ / "a"));
 }
 
+// A controller that throws: the error names it, the run stops, the log and the metrics stay.
+TEST_F(Cli, ControllerFailureStopsAndKeepsTheLog) {
+  const std::string plugin =
+      std::string(TRACKLAB_BINARY_DIR) + "/tests/controllers/plugins/libtracklab_faulty.so";
+  const Result r = tracklab("run --controller " + plugin +
+                            " --set controller.mode=throw --duration 2 --no-plots --out " +
+                            (dir_ / "a").string());
+  EXPECT_EQ(r.rc, 1) << r.output;
+  EXPECT_NE(r.output.find("faulty"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("compute exploded"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir_ / "a/log.csv"));
+  EXPECT_NE(slurp(dir_ / "a/metrics.json").find("compute exploded"), std::string::npos);
+}
+
 TEST_F(Cli, BadTrajectoryCsvNamesTheLine) {
   std::ofstream(dir_ / "path.csv") << "t,x,y\n0,0,0\n1,0.3,oops\n";
   const Result r = tracklab("run --trajectory csv:" + (dir_ / "path.csv").string() + " --out " +
