@@ -10,6 +10,7 @@
 
 #include "app/backends.hpp"
 #include "app/recording.hpp"
+#include "sim/angle.hpp"
 #include "sim/atomic_file.hpp"
 #include "sim/profile.hpp"
 
@@ -107,11 +108,8 @@ PreparedRun prepare_run(const Scenario& scenario, const std::optional<fs::path>&
 
   // The robot starts on the first reference point, facing along the reference, unless offset.
   const Eigen::Vector2d p0 = run.reference->position(0);
-  const double th0 = run.reference->initial_heading();
-  const double c = std::cos(th0), sn = std::sin(th0);
-  const Pose2& off = s.initial_offset;
-  run.config.start_pose = {p0.x() + c * off.x - sn * off.y, p0.y() + sn * off.x + c * off.y,
-                           th0 + off.theta};
+  run.config.start_pose =
+      compose({p0.x(), p0.y(), run.reference->initial_heading()}, s.initial_offset);
   run.config.T = s.T;
   run.config.duration = s.duration;
   run.config.pose_source = s.pose_source;

@@ -30,13 +30,6 @@ std::string format_log_row(const LogRow& r) {
 
 namespace {
 
-// Odometry is reported in the frame the robot started in; the reference lives in the frame
-// where the robot was placed at start_pose.
-Pose2 compose(const Pose2& a, const Pose2& b) {
-  const double c = std::cos(a.theta), s = std::sin(a.theta);
-  return {a.x + c * b.x - s * b.y, a.y + s * b.x + c * b.y, wrap_to_pi(a.theta + b.theta)};
-}
-
 bool finite_positive(double v) {
   return std::isfinite(v) && v > 0;
 }
@@ -79,6 +72,8 @@ std::optional<LogRow> TrackingRun::step() {
 
     LogRow row;
     row.t = t;
+    // Odometry is reported in the frame the robot started in; the reference lives in the frame
+    // where the robot was placed at start_pose.
     const Pose2 odom = compose(config_.start_pose, report.odom);
     Pose2 seen = odom;
     Twist2 seen_twist = report.twist;
