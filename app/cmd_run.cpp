@@ -42,11 +42,19 @@ int run_command(const RunArgs& a) {
     throw std::runtime_error("--video/--snapshot: recording needs the simulated backend");
   PreparedRun run = prepare_run(scenario, models, a.backend_options);
   // Everything that can be rejected is checked before the robot moves.
-  prepare_output_dir(a.out);
-  Recording recording(a.recording, {&run});
-  const RunOutcome outcome = execute_runs({&run}, {a.out}, &recording).front();
-  recording.finish();
-  recording.plot({a.out}, {});
+  const bool created = !std::filesystem::exists(a.out);
+  prepare_output_dir(a.out);  // first: a video or snapshot may be asked for inside it
+  std::unique_ptr<Recording> recording;
+  try {
+    recording = std::make_unique<Recording>(a.recording, std::vector<PreparedRun*>{&run});
+  } catch (...) {
+    std::error_code ec;
+    if (created) std::filesystem::remove(a.out, ec);  // refused: leave no empty folder behind
+    throw;
+  }
+  const RunOutcome outcome = execute_runs({&run}, {a.out}, recording.get()).front();
+  recording->finish();
+  recording->plot({a.out}, {});
   const Metrics& m = outcome.metrics;
   const ErrorIndices& e = m.truth ? *m.truth : m.odometry;
   std::printf(
@@ -55,7 +63,7 @@ int run_command(const RunArgs& a) {
       run.scenario.controller.name.c_str(), run.scenario.trajectory.name.c_str(), m.samples,
       m.truth ? " (truth)" : " (odometry)", e.ise.e_x, e.ise.e_y, e.ise.e_v, e.ise.e_w);
   std::printf("outputs: %s/{log.csv,metrics.json,run.yaml}\n", a.out.c_str());
-  for (const auto& f : recording.files()) std::printf("recorded: %s\n", f.c_str());
+  for (const auto& f : recording->files()) std::printf("recorded: %s\n", f.c_str());
   if (outcome.status == RunStatus::interrupted) {
     std::fprintf(stderr, "tracklab: run interrupted at t = %.1f s; the robot was stopped\n",
                  outcome.last_t);

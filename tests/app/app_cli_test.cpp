@@ -145,7 +145,7 @@ TEST_F(Cli, OddVideoSizeIsRefusedBeforeTheRun) {
   const Result r = tracklab("run --duration 2 --video " + (dir_ / "v.mp4").string() +
                             " --resolution 641x480 --out " + (dir_ / "a").string());
   EXPECT_NE(r.rc, 0);
-  EXPECT_FALSE(fs::exists(dir_ / "a/log.csv"));
+  EXPECT_FALSE(fs::exists(dir_ / "a")) << "a refused run leaves no output folder";
   EXPECT_FALSE(fs::exists(dir_ / "v.mp4"));
 }
 
