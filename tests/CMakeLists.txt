@@ -10,7 +10,12 @@ function(tracklab_add_gtests)
     target_compile_definitions(${name} PRIVATE
       TRACKLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}" TRACKLAB_BINARY_DIR="${CMAKE_BINARY_DIR}"
       TRACKLAB_BUILD_PLUGIN_DIR="${TRACKLAB_BUILD_PLUGIN_DIR}")
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${area})
+    # Tests paced by the wall clock (TRACKLAB_SERIAL_TESTS) run alone, not beside another test.
+    set(serial "")
+    if(name IN_LIST TRACKLAB_SERIAL_TESTS)
+      set(serial RUN_SERIAL TRUE)
+    endif()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${area} ${serial})
   endforeach()
 endfunction()
 

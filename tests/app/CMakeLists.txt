@@ -1,5 +1,8 @@
 # End-to-end tests: the run loop on the Bullet robot in-process, and the `tracklab` command run
 # as a user runs it.
+# The ARCOS round trip runs against a server paced by the wall clock: alone, so load from a
+# parallel test does not stretch its command latency.
+set(TRACKLAB_SERIAL_TESTS app_arcos_test)
 tracklab_add_gtests(tracklab_sim)
 file(GLOB app_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src ${app_tests})
