@@ -43,12 +43,7 @@ constexpr tl_param_info kParams[kCount] = {
     {"ref_estimate", 0, 0, 2, "1",
      "estimate of x1ez..x4ez(n+1): paper eq. 16 (hold), 17 (linear) or 18 (quadratic)", "16|17|18",
      0},
-    model_param("k_v", 1.0, "1", "linear channel FOPDT gain"),
-    model_param("tau_v", 0.5, "s", "linear channel FOPDT time constant"),
-    model_param("t0_v", 0.22, "s", "linear channel FOPDT dead time"),
-    model_param("k_w", 1.0, "1", "angular channel FOPDT gain"),
-    model_param("tau_w", 0.15, "s", "angular channel FOPDT time constant"),
-    model_param("t0_w", 0.32, "s", "angular channel FOPDT dead time"),
+    TRACKLAB_FOPDT_MODEL_PARAMS,
 };
 
 // One speed channel: x1ez -> (x1, x2) -> command, eqs. 35-40 of the paper as corrected.

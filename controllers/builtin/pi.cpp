@@ -52,12 +52,7 @@ constexpr tl_param_info kParams[kCount] = {
     explicit_gain("ti_v", "s", "linear PI integral time; 0 = from rule, > 0 overrides it"),
     explicit_gain("kp_w", "1", "angular PI proportional gain; 0 = from rule, > 0 overrides it"),
     explicit_gain("ti_w", "s", "angular PI integral time; 0 = from rule, > 0 overrides it"),
-    model_param("k_v", 1.0, "1", "linear channel FOPDT gain"),
-    model_param("tau_v", 0.5, "s", "linear channel FOPDT time constant"),
-    model_param("t0_v", 0.22, "s", "linear channel FOPDT dead time"),
-    model_param("k_w", 1.0, "1", "angular channel FOPDT gain"),
-    model_param("tau_w", 0.15, "s", "angular channel FOPDT time constant"),
-    model_param("t0_w", 0.32, "s", "angular channel FOPDT dead time"),
+    TRACKLAB_FOPDT_MODEL_PARAMS,
 };
 
 struct Gains {

@@ -35,6 +35,16 @@ constexpr tl_param_info model_param(const char* name, double default_value, cons
   return {name, default_value, 0, 100, unit, help, nullptr, TL_PARAM_MIN_OPEN};
 }
 
+// The six FOPDT model parameters, in this order, for the controllers built on the models (the
+// host fills them from the robot profile or `tracklab identify`'s YAML).
+#define TRACKLAB_FOPDT_MODEL_PARAMS                                           \
+  model_param("k_v", 1.0, "1", "linear channel FOPDT gain"),                  \
+      model_param("tau_v", 0.5, "s", "linear channel FOPDT time constant"),   \
+      model_param("t0_v", 0.22, "s", "linear channel FOPDT dead time"),       \
+      model_param("k_w", 1.0, "1", "angular channel FOPDT gain"),             \
+      model_param("tau_w", 0.15, "s", "angular channel FOPDT time constant"), \
+      model_param("t0_w", 0.32, "s", "angular channel FOPDT dead time")
+
 // Rejects a configuration no controller can run with (the host checks parameters, not this).
 inline void check_config(const tl_controller_config& c) {
   if (!(c.T > 0) || !std::isfinite(c.T))
