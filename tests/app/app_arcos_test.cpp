@@ -52,11 +52,11 @@ TEST(Arcos, SquareThroughTheServerMatchesTheDirectSimulation) {
   const pid_t server = fork();
   ASSERT_GE(server, 0);
   if (server == 0) {
-    // 4x real time: short, while a command's trip through the sockets (a few wall-clock ms) stays
-    // a small part of the 100 ms cycle in simulated time. The server is paced by the wall clock,
-    // so this run, unlike the simulation, varies a little from one run to the next.
+    // Real time, as MobileSim serves: the server is paced by the wall clock, and a command's trip
+    // through the sockets adds its wall-clock milliseconds, times the speed-up, to the latency in
+    // simulated time. At 4x that moved lacr's e_v by up to 20 %; at 1x it is a few ms of 100.
     execl(TRACKLAB_EXE, TRACKLAB_EXE, "serve", "--listen", ("127.0.0.1:" + port).c_str(), "--speed",
-          "4", "--duration", "120", static_cast<char*>(nullptr));
+          "1", "--duration", "120", static_cast<char*>(nullptr));
     _exit(127);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(500));  // let it listen
