@@ -34,14 +34,26 @@ find_package(Threads REQUIRED)
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 
-# Source-tree paths the tests and the app use to find the shipped robots and worlds.
-set(TRACKLAB_SOURCE_DIR ${CMAKE_SOURCE_DIR})
-
+# Layers, each one library linking only what it uses (see README, "Layout"):
+#   core <- robot <- physics;  robot <- experiment;  core <- hardware;  render alone;
+#   experiment + hardware (+ physics, render privately) <- session <- apps/cli, python.
 add_subdirectory(controllers)
-add_subdirectory(sim)
-add_subdirectory(render)
+add_subdirectory(core)
+add_subdirectory(robot)
+add_subdirectory(physics)
+add_subdirectory(experiment)
 add_subdirectory(hardware)
-add_subdirectory(app)
+add_subdirectory(render)
+add_subdirectory(session)
+add_subdirectory(apps/cli)
+
+# The shipped robots/ and worlds/: linked into the build tree's share/tracklab (found there by
+# core/data_path.cpp next to the executable) and installed under share/tracklab.
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/tracklab)
+foreach(d robots worlds)
+  file(CREATE_LINK ${CMAKE_SOURCE_DIR}/${d} ${CMAKE_BINARY_DIR}/share/tracklab/${d} SYMBOLIC)
+  install(DIRECTORY ${d} DESTINATION ${CMAKE_INSTALL_DATADIR}/tracklab COMPONENT runtime)
+endforeach()
 
 if(TRACKLAB_BUILD_TESTS)
   enable_testing()

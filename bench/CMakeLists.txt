@@ -1,8 +1,5 @@
 # Benchmarks: each reports its cost as a ratio to a baseline measured in the same run.
 find_package(benchmark REQUIRED)
-file(GLOB bench_dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
-foreach(d ${bench_dirs})
-  if(IS_DIRECTORY ${d} AND EXISTS ${d}/CMakeLists.txt)
-    add_subdirectory(${d})
-  endif()
+foreach(d arcos controllers render run_loop sim_step)
+  add_subdirectory(${d})
 endforeach()

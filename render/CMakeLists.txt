@@ -7,8 +7,7 @@ pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET GLOBAL plplot)
 pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET GLOBAL assimp)
 pkg_check_modules(LIBPNG REQUIRED IMPORTED_TARGET GLOBAL libpng)
 
-file(GLOB TRACKLAB_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(tracklab_render STATIC ${TRACKLAB_RENDER_SOURCES})
+add_library(tracklab_render STATIC camera.cpp plots.cpp renderer.cpp video.cpp)
 target_include_directories(tracklab_render PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(tracklab_render
   PUBLIC Eigen3::Eigen

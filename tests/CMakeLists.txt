@@ -1,12 +1,12 @@
-# One GoogleTest executable per tests/<area>/*_test.cpp file; an area's CMakeLists calls
-# tracklab_add_gtests(<libraries>) and adds files without touching this.
+# One GoogleTest executable per test file; each area's CMakeLists names its files and the one
+# layer they link: tracklab_add_gtests(LIBS lib... TESTS name...).
 function(tracklab_add_gtests)
+  cmake_parse_arguments(arg "" "" "LIBS;TESTS" ${ARGN})
   get_filename_component(area ${CMAKE_CURRENT_SOURCE_DIR} NAME)
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-  foreach(src ${sources})
-    get_filename_component(name ${src} NAME_WE)
-    add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  foreach(name ${arg_TESTS})
+    add_executable(${name} ${name}.cpp)
+    target_link_libraries(${name} PRIVATE ${arg_LIBS} tracklab_test_support GTest::gtest
+                                          GTest::gtest_main)
     target_compile_definitions(${name} PRIVATE
       TRACKLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}" TRACKLAB_BINARY_DIR="${CMAKE_BINARY_DIR}"
       TRACKLAB_BUILD_PLUGIN_DIR="${TRACKLAB_BUILD_PLUGIN_DIR}")
@@ -19,8 +19,10 @@ function(tracklab_add_gtests)
   endforeach()
 endfunction()
 
-foreach(area sim controllers render hardware app)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
-    add_subdirectory(${area})
-  endif()
+# Helpers every test may use (temporary folders); header-only, no tracklab layer.
+add_library(tracklab_test_support INTERFACE)
+target_include_directories(tracklab_test_support INTERFACE ${CMAKE_SOURCE_DIR})
+
+foreach(area core robot physics experiment controllers render hardware session cli)
+  add_subdirectory(${area})
 endforeach()

@@ -11,12 +11,9 @@
 
 #include "hardware/arcos/packets.hpp"
 #include "hardware/arcos/server.hpp"
-#include "sim/profile.hpp"
+#include "session/served_world.hpp"
+#include "robot/profile.hpp"
 
-namespace tracklab::app {
-std::unique_ptr<arcos::ServedWorld> make_served_world(const RobotProfile& profile, int robots,
-                                                      const std::string& physics);
-}
 
 namespace {
 
@@ -124,7 +121,7 @@ BENCHMARK(BM_ServerCommandDispatch);
 // One robot, one simulated second as served: world steps, 10 reports, 10 VEL+RVEL pairs.
 void serve_sim_second(benchmark::State& st, const char* physics) {
   auto profile = load_profile(std::string(TRACKLAB_SOURCE_DIR) + "/robots/pioneer3dx/profile.yaml");
-  auto world = tracklab::app::make_served_world(profile, 1, physics);
+  auto world = tracklab::session::make_served_world(profile, 1, physics);
   Session s(world->robot(0), Identity{}, false, nullptr);
   std::vector<std::uint8_t> out;
   for (std::uint8_t id : {0, 1, 2}) s.receive(command(id), 0, out);

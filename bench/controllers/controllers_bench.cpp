@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/controller_plugin.hpp"
+#include "experiment/controller_plugin.hpp"
 
 namespace {
 

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "sim/scenario.hpp"
-#include "sim/sim_backend.hpp"
-#include "sim/tracking_run.hpp"
+#include "experiment/scenario.hpp"
+#include "physics/sim_backend.hpp"
+#include "experiment/tracking_run.hpp"
 
 namespace {
 

@@ -8,11 +8,11 @@
 #include <map>
 #include <string>
 
-#include "sim/motor.hpp"
-#include "sim/profile.hpp"
-#include "sim/sim_backend.hpp"
-#include "sim/urdf_loader.hpp"
-#include "sim/world.hpp"
+#include "robot/motor.hpp"
+#include "robot/profile.hpp"
+#include "physics/sim_backend.hpp"
+#include "physics/urdf_loader.hpp"
+#include "physics/world.hpp"
 
 namespace {
 

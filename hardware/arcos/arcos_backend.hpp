@@ -12,7 +12,7 @@
 #include "hardware/arcos/packets.hpp"
 #include "hardware/arcos/protocol.hpp"
 #include "hardware/arcos/transport.hpp"
-#include "sim/backend.hpp"
+#include "core/backend.hpp"
 
 namespace tracklab::arcos {
 
@@ -49,6 +49,8 @@ class ArcosBackend : public Backend {
 
   std::string name() const override;
   RobotLimits limits() const override { return limits_; }
+  double step_period() const override { return sip_cycle_; }  // s, CONFIG's SIP cycle
+  std::string step_name() const override { return "motor-report cycles"; }
   RobotReport read() override { return report_; }
   void write(const Twist2& command) override;  // clamped, then VEL and RVEL
   // Waits for the motor reports covering `period` (at least one); t advances by SIP cycles.

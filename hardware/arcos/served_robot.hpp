@@ -5,7 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "sim/types.hpp"
+#include "core/types.hpp"
 
 namespace tracklab::arcos {
 

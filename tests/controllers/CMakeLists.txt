@@ -1,9 +1,5 @@
-# Controller tests. They link the host loader built from sim/controller_plugin.cpp on its own, so
-# they do not wait on the rest of tracklab_sim, and load the built-ins from the build's plugin
-# folder exactly as the app does.
-add_library(tracklab_ctl_host STATIC ${CMAKE_SOURCE_DIR}/sim/controller_plugin.cpp)
-target_include_directories(tracklab_ctl_host PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(tracklab_ctl_host PUBLIC tracklab::abi ${CMAKE_DL_LIBS})
+# Controller tests: the plugin host (tracklab_experiment) loading the built-ins from the build's
+# plugin folder exactly as the command does.
 
 # Small plugins that misbehave, one per loader error; kept out of the build's plugin folder so
 # `tracklab controllers` never lists them.
@@ -27,25 +23,22 @@ ctl_test_plugin(no_compute plugins/variants.c VARIANT_NO_COMPUTE)
 # Not a shared library at all: dlopen must fail with a message, not crash.
 file(WRITE ${CTL_TEST_PLUGIN_DIR}/libtracklab_not_elf.so "this is not an ELF file\n")
 
-tracklab_add_gtests(tracklab_ctl_host)
-file(GLOB ctl_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-foreach(src ${ctl_tests})
-  get_filename_component(name ${src} NAME_WE)
+set(ctl_tests ctl_builtin_test ctl_cli_test ctl_closed_loop_test ctl_loader_test)
+tracklab_add_gtests(LIBS tracklab_experiment TESTS ${ctl_tests})
+foreach(name ${ctl_tests})
   add_dependencies(${name} tracklab_controllers ${ctl_test_plugins})
   target_compile_definitions(${name} PRIVATE CTL_TEST_PLUGIN_DIR="${CTL_TEST_PLUGIN_DIR}")
 endforeach()
 
-# `tracklab controllers` on its own: the command's source with CLI11, no other app file.
-if(TARGET ctl_cli_test)
-  target_sources(ctl_cli_test PRIVATE ${CMAKE_SOURCE_DIR}/app/cmd_controllers.cpp)
-  target_link_libraries(ctl_cli_test PRIVATE CLI11::CLI11)
-endif()
+# `tracklab controllers` on its own: the command's source with CLI11, no other command file.
+target_sources(ctl_cli_test PRIVATE ${CMAKE_SOURCE_DIR}/apps/cli/cmd_controllers.cpp)
+target_link_libraries(ctl_cli_test PRIVATE CLI11::CLI11)
 
 # The out-of-tree example: install the `controllers` component into a scratch prefix, build
 # examples/controller-plugin against it with find_package(tracklab), load the result through the
 # host loader and compute one step (ctl_example_host checks the numbers).
 add_executable(ctl_example_host example_host.cpp)
-target_link_libraries(ctl_example_host PRIVATE tracklab_ctl_host)
+target_link_libraries(ctl_example_host PRIVATE tracklab_experiment)
 add_dependencies(ctl_example_host tracklab_controllers)
 add_test(NAME ctl_example_plugin
   COMMAND ${CMAKE_COMMAND}

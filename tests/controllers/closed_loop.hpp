@@ -9,7 +9,7 @@
 #include <numbers>
 #include <vector>
 
-#include "sim/controller_plugin.hpp"
+#include "experiment/controller_plugin.hpp"
 
 namespace tracklab::test {
 

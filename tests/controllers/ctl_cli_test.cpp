@@ -5,15 +5,15 @@
 #include <iostream>
 #include <sstream>
 
-#include "app/commands.hpp"
-#include "sim/controller_plugin.hpp"
+#include "apps/cli/commands.hpp"
+#include "experiment/controller_plugin.hpp"
 
 namespace tracklab {
 namespace {
 
 std::string run(std::vector<std::string> args) {
   CLI::App app{"tracklab"};
-  app::add_controllers_command(app);
+  cli::add_controllers_command(app);
   std::vector<const char*> argv{"tracklab"};
   for (auto& a : args) argv.push_back(a.c_str());
   std::ostringstream captured;

@@ -5,7 +5,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "sim/controller_plugin.hpp"
+#include "experiment/controller_plugin.hpp"
 
 namespace tracklab {
 namespace {

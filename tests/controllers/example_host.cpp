@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "sim/controller_plugin.hpp"
+#include "experiment/controller_plugin.hpp"
 
 int main(int argc, char** argv) {
   if (argc != 2 && argc != 4) {

@@ -1,19 +1,8 @@
-# ARCOS protocol, transports, server and client backend. Only the tests named arcos_sim_*
-# (a real simulated robot) link the simulator; the rest build on tracklab_hardware alone.
-file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/arcos_*_test.cpp)
-foreach(src ${sources})
-  get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE tracklab_hardware GTest::gtest GTest::gtest_main)
-  if(name MATCHES "^arcos_sim_")
-    # The served world of `tracklab serve` (app/cmd_serve.cpp) over the real firmware model.
-    target_sources(${name} PRIVATE ${CMAKE_SOURCE_DIR}/app/cmd_serve.cpp)
-    target_link_libraries(${name} PRIVATE tracklab_sim CLI11::CLI11)
-  endif()
-  target_compile_definitions(${name} PRIVATE
-    TRACKLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}" TRACKLAB_BINARY_DIR="${CMAKE_BINARY_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS hardware)
-endforeach()
+# ARCOS protocol, transports, server and client backend, on tracklab_hardware alone; the
+# end-to-end test (arcos_sim_e2e_test) serves the Bullet robot through the session layer.
+tracklab_add_gtests(LIBS tracklab_hardware
+  TESTS arcos_loopback_test arcos_protocol_test arcos_session_test arcos_transport_test)
+tracklab_add_gtests(LIBS tracklab_session TESTS arcos_sim_e2e_test)
 # The receiver fuzz target: built straight with clang++ (libFuzzer needs clang, the project may
 # be built with gcc), then a bounded run over the committed seed corpus as a ctest.
 find_program(TRACKLAB_CLANGXX NAMES clang++ clang++-14)

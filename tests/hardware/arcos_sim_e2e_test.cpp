@@ -7,13 +7,10 @@
 
 #include "hardware/arcos/arcos_backend.hpp"
 #include "hardware/arcos/server.hpp"
-#include "sim/profile.hpp"
+#include "session/served_world.hpp"
+#include "robot/profile.hpp"
 #include "tests/hardware/arcos_raw_client.hpp"
 
-namespace tracklab::app {
-std::unique_ptr<arcos::ServedWorld> make_served_world(const RobotProfile& profile, int robots,
-                                                      const std::string& physics);
-}
 
 namespace tracklab::arcos {
 namespace {
@@ -21,7 +18,7 @@ namespace {
 struct Served {
   RobotProfile profile =
       load_profile(std::string(TRACKLAB_SOURCE_DIR) + "/robots/pioneer3dx/profile.yaml");
-  std::unique_ptr<ServedWorld> world = app::make_served_world(profile, 2, "bullet");
+  std::unique_ptr<ServedWorld> world = session::make_served_world(profile, 2, "bullet");
   std::unique_ptr<Server> server;
   std::atomic<bool> quit{false};
   std::thread th;

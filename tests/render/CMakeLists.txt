@@ -1,1 +1,2 @@
-tracklab_add_gtests(tracklab_render PkgConfig::FFMPEG)
+tracklab_add_gtests(LIBS tracklab_render PkgConfig::FFMPEG
+  TESTS render_plots_test render_renderer_test render_video_test)

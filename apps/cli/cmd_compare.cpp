@@ -1,0 +1,74 @@
+// tracklab compare: the same scenario once per controller, and the ISE table.
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "apps/cli/commands.hpp"
+#include "apps/cli/options.hpp"
+#include "core/format.hpp"
+#include "session/comparison.hpp"
+
+namespace tracklab::cli {
+
+using namespace tracklab::session;
+
+namespace {
+
+struct CompareArgs {
+  ScenarioFlags scenario;
+  std::string controllers = "lacr,lacr-kinematic,pi", out = "runs/compare", models;
+  bool truth = false;
+  RecordingOptions recording;
+};
+
+int compare_command(const CompareArgs& a) {
+  const Scenario base = load_scenario(a.scenario.config, scenario_overrides(a.scenario));
+  std::vector<std::string> controllers = split(a.controllers, ',');
+  std::erase(controllers, "");
+  if (controllers.empty()) throw std::runtime_error("--controllers: expected a,b,c");
+  std::optional<std::filesystem::path> models;
+  if (!a.models.empty()) models = a.models;
+  const Interrupts interrupts;
+  ProgressBar bar(a.controllers);
+  const Comparison c = run_comparison(base.trajectory.name, base, controllers, models, a.out,
+                                      a.recording, run_control(interrupts, bar));
+  std::fputs(format_ise_table(c, a.truth).c_str(), stdout);
+  if (!c.complete())
+    std::fprintf(stderr, "tracklab: the comparison did not run to its end: the table covers the "
+                         "periods that ran\n");
+  std::printf("tables: %s/ise.csv, %s/ise.json\n", a.out.c_str(), a.out.c_str());
+  for (const auto& f : c.files) std::printf("  %s\n", f.c_str());
+  int rc = 0;
+  for (const auto& col : c.columns) {
+    if (col.outcome.status == RunStatus::failed) {
+      std::fprintf(stderr, "tracklab: %s failed: %s\n", col.controller.c_str(),
+                   col.outcome.error.c_str());
+      rc = 1;
+    } else if (col.outcome.status == RunStatus::interrupted && rc == 0) {
+      rc = 130;
+    }
+  }
+  return rc;
+}
+
+}  // namespace
+
+void add_compare_command(CLI::App& app) {
+  auto a = std::make_shared<CompareArgs>();
+  CLI::App* cmd =
+      app.add_subcommand("compare", "Run one scenario per controller and tabulate the ISE");
+  cmd->add_option("--controllers", a->controllers, "Comma-separated plugin names or paths")
+      ->capture_default_str();
+  add_scenario_flags(*cmd, a->scenario, false);
+  cmd->add_option("--out", a->out, "Output folder")->capture_default_str();
+  cmd->add_option("--models", a->models, "FOPDT models YAML written by `tracklab identify`")
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("--truth", a->truth, "Tabulate against ground truth instead of odometry");
+  add_recording_options(*cmd, a->recording);
+  cmd->callback([a] {
+    const int rc = compare_command(*a);
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+}  // namespace tracklab::cli

@@ -1,0 +1,121 @@
+// `tracklab identify`: the reaction-curve test (the paper's section 4.1) on the simulated robot,
+// a table of the fitted FOPDT models beside the profile's (the paper's), and optional files.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "apps/cli/commands.hpp"
+#include "core/atomic_file.hpp"
+#include "core/data_path.hpp"
+#include "experiment/identify.hpp"
+#include "robot/profile.hpp"
+#include "session/backends.hpp"
+
+namespace tracklab::cli {
+
+namespace {
+
+struct IdentifyArgs {
+  std::string profile;  // default_profile_path()
+  std::string out;
+  // The paper reads its models off the reaction curve: the two-point method is that reading.
+  // Least squares fits an exponential to what is really a rate-limited ramp (the firmware's
+  // acceleration profile) and reads a shorter tau and a longer t0; it is shown beside.
+  std::string method = "two-point";
+  IdentifyOptions options;
+  double floor_friction = 0.9;  // Coulomb, wheel-floor: physics/world.hpp's default floor
+};
+
+// FILE.yaml -> FILE-steps.csv beside it (FILE.csv could be mistaken for the models).
+std::filesystem::path steps_path(const std::filesystem::path& out) {
+  std::filesystem::path p = out;
+  p.replace_extension();
+  return p.string() + "-steps.csv";
+}
+
+void print_row(const char* channel, const StepRecord& r, const FopdtModel& other,
+               const FopdtModel& paper) {
+  std::printf("%-8s  %7.3f %7.3f %7.3f   %7.3f %7.3f %7.3f   %7.3f %7.3f %7.3f\n", channel,
+              r.model.k, r.model.tau, r.model.t0, other.k, other.tau, other.t0, paper.k, paper.tau,
+              paper.t0);
+}
+
+void run(const IdentifyArgs& a) {
+  RobotProfile profile = load_profile(a.profile.empty() ? default_profile_path() : std::filesystem::path(a.profile));
+  IdentifyOptions options = a.options;
+  options.period = profile.firmware.report_period;  // one control cycle per motor report
+  if (a.method == "least-squares") {
+    options.method = FitMethod::least_squares;
+  } else if (a.method == "two-point") {
+    options.method = FitMethod::two_point;
+  } else {
+    throw std::runtime_error("--method: expected least-squares or two-point, got " + a.method);
+  }
+  if (!std::isfinite(a.floor_friction) || !(a.floor_friction > 0))
+    throw std::runtime_error("--floor-friction: expected a positive number");
+  // The output files are opened (as temporaries) before the experiment, so a bad --out fails
+  // at once and a failure later leaves neither file behind.
+  std::unique_ptr<AtomicFile> yaml, steps;
+  std::filesystem::path out = a.out, csv;
+  if (!a.out.empty()) {
+    if (std::filesystem::is_directory(out))
+      throw std::runtime_error("--out " + a.out + ": is a folder; expected FILE.yaml");
+    csv = steps_path(out);
+    yaml = std::make_unique<AtomicFile>(out);
+    steps = std::make_unique<AtomicFile>(csv);
+  }
+  const std::unique_ptr<Backend> backend = session::make_sim_backend(profile, a.floor_friction);
+  IdentifyResult result = identify(*backend, options);
+  backend->stop();
+
+  std::printf("FOPDT models of %s (steps: v %.3g m/s, w %.3g rad/s; method %s)\n",
+              backend->name().c_str(), options.v_step, options.w_step, a.method.c_str());
+  const bool two_point = options.method == FitMethod::two_point;
+  std::printf("%-8s  %-23s   %-23s   %-23s\n", "", ("identified (" + a.method + ")").c_str(),
+              two_point ? "least squares" : "two-point reading", "profile (paper)");
+  std::printf("%-8s  %7s %7s %7s   %7s %7s %7s   %7s %7s %7s\n", "channel", "k", "tau [s]",
+              "t0 [s]", "k", "tau [s]", "t0 [s]", "k", "tau [s]", "t0 [s]");
+  auto other = [&](const StepRecord& r) { return two_point ? r.fit.model : r.fit.two_point; };
+  print_row("linear", result.linear, other(result.linear), profile.linear);
+  print_row("angular", result.angular, other(result.angular), profile.angular);
+
+  if (yaml) {
+    yaml->write(models_yaml(result.linear.model, result.angular.model));
+    steps->write(steps_csv(result));
+    steps->commit();
+    yaml->commit();
+    std::printf("wrote %s and %s\n", out.string().c_str(), csv.string().c_str());
+  }
+}
+
+}  // namespace
+
+void add_identify_command(CLI::App& app) {
+  auto args = std::make_shared<IdentifyArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "identify", "Reaction-curve FOPDT identification of the simulated robot (paper, 4.1)");
+  cmd->add_option("--profile", args->profile, "Robot profile YAML")->capture_default_str();
+  cmd->add_option("--out", args->out,
+                  "Write the models to FILE.yaml and the raw steps to FILE-steps.csv");
+  cmd->add_option("--v-step", args->options.v_step, "Linear speed step, m/s")
+      ->capture_default_str();
+  cmd->add_option("--w-step", args->options.w_step, "Angular speed step, rad/s")
+      ->capture_default_str();
+  cmd->add_option("--settle", args->options.settle, "Rest before each step, s")
+      ->capture_default_str();
+  cmd->add_option("--record", args->options.record, "Recorded time after each step, s")
+      ->capture_default_str();
+  cmd->add_option("--floor-friction", args->floor_friction, "Floor Coulomb friction coefficient")
+      ->capture_default_str();
+  cmd->add_option("--method", args->method,
+                  "two-point (the reaction-curve reading, default) or least-squares")
+      ->capture_default_str();
+  cmd->callback([args] { run(*args); });
+}
+
+}  // namespace tracklab::cli

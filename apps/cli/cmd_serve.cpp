@@ -1,0 +1,97 @@
+// `tracklab serve`: the simulated Pioneer behind the ARCOS protocol on TCP (MobileSim's port
+// convention), so ARIA, RosAria, p2os or `tracklab run --backend arcos` drive it unchanged.
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "apps/cli/commands.hpp"
+#include "apps/cli/options.hpp"
+#include "core/data_path.hpp"
+#include "hardware/arcos/server.hpp"
+#include "hardware/arcos/transport.hpp"
+#include "robot/profile.hpp"
+#include "session/served_world.hpp"
+
+namespace tracklab::cli {
+
+void add_serve_command(CLI::App& app) {
+  struct Opts {
+    std::string listen = "127.0.0.1:8101";
+    int robots = 1;
+    double speed = 1.0;
+    std::string profile;  // default_profile_path()
+    std::string name = "tracklab";
+    double duration = 0;
+    std::string physics = "bullet";
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* sub =
+      app.add_subcommand("serve", "Serve the simulated robot(s) over the ARCOS protocol (TCP)");
+  sub->add_option("--listen", o->listen, "ADDR:PORT of the first robot; more on the next ports")
+      ->capture_default_str();
+  sub->add_option("--robots", o->robots, "Number of robots, on consecutive ports")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  sub->add_option("--speed", o->speed, "Simulated seconds per wall-clock second")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  sub->add_option("--profile", o->profile, "Robot profile (YAML)")->check(CLI::ExistingFile);
+  sub->add_option("--physics", o->physics,
+                  "bullet: the full simulation; firmware: firmware and motors only, no physics")
+      ->check(CLI::IsMember({"bullet", "firmware"}))
+      ->capture_default_str();
+  sub->add_option("--name", o->name, "Robot name in the SYNC2 reply")->capture_default_str();
+  sub->add_option("--duration", o->duration,
+                  "Stop after this many wall-clock seconds (0: run until Ctrl-C)")
+      ->check(CLI::NonNegativeNumber);
+  sub->callback([o] {
+    auto [host, port] = arcos::parse_host_port(o->listen, 8101);
+    if (port + o->robots - 1 > 65535)
+      throw std::invalid_argument("--listen port + --robots exceeds 65535");
+    const std::string profile_path =
+        o->profile.empty() ? default_profile_path().string() : o->profile;
+    RobotProfile profile = load_profile(profile_path);
+    auto world = session::make_served_world(profile, o->robots, o->physics);
+    arcos::ServerOptions so;
+    so.speed = o->speed;
+    so.identity.name = o->name;
+    arcos::Server server(*world, so);
+    for (int i = 0; i < o->robots; ++i) server.listen_tcp(i, host, port == 0 ? 0 : port + i);
+    std::atomic<bool> g_stop{false};
+    const Interrupts interrupts;
+    const std::stop_callback on_interrupt(interrupts.token(), [&] { g_stop = true; });
+    std::fprintf(stderr, "serve: %d robot(s), speed %gx, profile %s; Ctrl-C stops\n", o->robots,
+                 o->speed, profile_path.c_str());
+    if (o->duration > 0) {
+      // jthread: joined even when run() throws, so an error is reported, not std::terminate.
+      std::jthread timer([&g_stop, d = o->duration] {
+        auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(d);
+        while (!g_stop && std::chrono::steady_clock::now() < end)
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        g_stop = true;
+      });
+      try {
+        server.run(g_stop);
+      } catch (...) {
+        g_stop = true;
+        throw;
+      }
+    } else {
+      server.run(g_stop);
+    }
+    // ~Server commands every connected robot to stop.
+    std::fprintf(stderr, "serve: stopped\n");
+  });
+}
+
+}  // namespace tracklab::cli

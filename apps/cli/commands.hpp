@@ -1,0 +1,16 @@
+// The `tracklab` subcommands; each lives in app/cmd_<name>.cpp and registers itself on the CLI.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace tracklab::cli {
+
+void add_identify_command(CLI::App& app);     // cmd_identify.cpp: reaction-curve FOPDT fit
+void add_run_command(CLI::App& app);          // cmd_run.cpp: one scenario, one controller
+void add_compare_command(CLI::App& app);      // cmd_compare.cpp: one scenario, many controllers
+void add_reproduce_command(CLI::App& app);    // cmd_reproduce.cpp: the paper's tables
+void add_controllers_command(CLI::App& app);  // cmd_controllers.cpp: list plugins and parameters
+void add_plot_command(CLI::App& app);         // cmd_plot.cpp: redraw a run's figures
+void add_serve_command(CLI::App& app);        // cmd_serve.cpp: the simulator as an ARCOS server
+
+}  // namespace tracklab::cli

@@ -1,0 +1,346 @@
+#include "experiment/scenario.hpp"
+
+#include "core/data_path.hpp"
+#include "core/format.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+namespace tracklab {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr std::string_view kCsvPrefix = "csv:";
+constexpr const char* kDefaultUrdf = "robots/pioneer3dx/pioneer3dx.urdf";
+constexpr const char* kDefaultProfile = "robots/pioneer3dx/profile.yaml";
+
+constexpr std::array<std::string_view, 12> kLeaves{
+    "robot.urdf",       "robot.profile",        "world.floor_friction",
+    "trajectory.name",  "controller.name",      "T",
+    "duration",         "pose_source",          "initial_offset.x",
+    "initial_offset.y", "initial_offset.theta", "backend"};
+constexpr std::array<std::string_view, 5> kSections{"robot", "world", "trajectory", "controller",
+                                                    "initial_offset"};
+
+// One scalar of the scenario, flattened to its dotted key path.
+struct Entry {
+  std::string key, value, origin;
+  bool from_set = false;
+};
+
+struct Context {
+  fs::path scenario_dir;  // empty without a file
+  fs::path repo_root;
+};
+
+[[noreturn]] void fail(const std::string& origin, const std::string& key, const std::string& what) {
+  throw std::runtime_error(origin + ": " + key + ": " + what);
+}
+[[noreturn]] void fail(const Entry& e, const std::string& what) {
+  fail(e.origin, e.key, what);
+}
+
+bool contains(auto const& list, std::string_view s) {
+  return std::find(list.begin(), list.end(), s) != list.end();
+}
+
+void flatten(const YAML::Node& node, const std::string& prefix, const std::string& file,
+             const YAML::Mark& mark, std::vector<Entry>& out) {
+  std::string origin = file + ":" + std::to_string(mark.line + 1);
+  if (node.IsMap()) {
+    for (const auto& kv : node) {
+      std::string where = file + ":" + std::to_string(kv.first.Mark().line + 1);
+      if (!kv.first.IsScalar())
+        fail(where, prefix.empty() ? "(top level)" : prefix, "key must be a plain name");
+      const std::string& name = kv.first.Scalar();
+      std::string path = prefix.empty() ? name : prefix + "." + name;
+      if (name.empty() || name.find('.') != std::string::npos)
+        fail(where, path, "key must be a non-empty name without '.'");
+      flatten(kv.second, path, file, kv.first.Mark(), out);
+    }
+  } else if (node.IsScalar()) {
+    for (const Entry& e : out)
+      if (e.key == prefix) fail(origin, prefix, "duplicate key (first at " + e.origin + ")");
+    out.push_back({prefix, node.Scalar(), origin, false});
+  } else if (node.IsSequence()) {
+    fail(origin, prefix, "expected a value or a map, got a list");
+  } else {
+    fail(origin, prefix, "expected a value, got nothing (null)");
+  }
+}
+
+std::vector<Entry> read_file(const fs::path& file) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(file.string());
+  } catch (const YAML::BadFile&) {
+    throw std::runtime_error(file.string() + ": cannot open scenario file");
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(file.string() + ":" + std::to_string(e.mark.line + 1) +
+                             ": YAML syntax error: " + e.msg);
+  }
+  std::vector<Entry> entries;
+  if (root.IsNull()) return entries;  // an empty file: defaults only
+  if (!root.IsMap())
+    throw std::runtime_error(file.string() + ":" + std::to_string(root.Mark().line + 1) +
+                             ": expected a map of keys at the top level");
+  flatten(root, "", file.string(), root.Mark(), entries);
+  return entries;
+}
+
+void apply_override(const std::string& text, std::vector<Entry>& entries) {
+  std::string origin = "--set " + text;
+  std::size_t eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw std::runtime_error(origin + ": expected KEY=VALUE, e.g. controller.k_x=0.5");
+  std::string key = text.substr(0, eq), value = text.substr(eq + 1);
+  if (key.front() == '.' || key.back() == '.' || key.find("..") != std::string::npos)
+    fail(origin, key, "malformed key path");
+  if (value.empty()) fail(origin, key, "expected a value after '='");
+  for (Entry& e : entries)
+    if (e.key == key) {
+      e = {key, value, origin, true};
+      return;
+    }
+  entries.push_back({key, value, origin, true});
+}
+
+double parse_number(const Entry& e) {
+  std::string_view s = e.value;
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  double v = 0;
+  auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (s.empty() || ec != std::errc() || end != s.data() + s.size())
+    fail(e, "expected a number, got '" + e.value + "'");
+  if (!std::isfinite(v)) fail(e, "expected a finite number, got '" + e.value + "'");
+  return v;
+}
+
+double parse_positive(const Entry& e) {
+  double v = parse_number(e);
+  if (!(v > 0)) fail(e, "expected a number > 0, got '" + e.value + "'");
+  return v;
+}
+
+bool looks_non_finite(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (!s.empty() && (s[0] == '+' || s[0] == '-')) s.erase(0, 1);
+  return s == "nan" || s == ".nan" || s == "inf" || s == ".inf" || s == "infinity";
+}
+
+fs::path resolve_path(const std::string& value, const std::string& key, const std::string& origin,
+                      bool from_set, const Context& ctx) {
+  fs::path p = value;
+  std::vector<fs::path> candidates;
+  if (p.is_absolute()) {
+    candidates.push_back(p);
+  } else {
+    if (from_set) candidates.push_back(fs::current_path() / p);
+    if (!ctx.scenario_dir.empty()) candidates.push_back(ctx.scenario_dir / p);
+    candidates.push_back(ctx.repo_root / p);
+  }
+  std::string looked;
+  for (const fs::path& c : candidates) {
+    std::error_code ec;
+    if (fs::is_regular_file(c, ec)) return fs::absolute(c).lexically_normal();
+    looked += (looked.empty() ? "" : ", ") + c.string();
+  }
+  fail(origin, key, "file not found: '" + value + "' (looked for " + looked + ")");
+}
+
+fs::path default_repo_root() {
+  return data_root();
+}
+
+
+}  // namespace
+
+std::string Scenario::origin(const std::string& key) const {
+  auto it = origins.find(key);
+  return it == origins.end() ? "default" : it->second;
+}
+
+bool operator==(const Scenario& a, const Scenario& b) {
+  auto same_pose = [](const Pose2& p, const Pose2& q) {
+    return p.x == q.x && p.y == q.y && p.theta == q.theta;
+  };
+  return a.robot.urdf == b.robot.urdf && a.robot.profile == b.robot.profile &&
+         a.world.floor_friction == b.world.floor_friction &&
+         a.trajectory.name == b.trajectory.name && a.trajectory.params == b.trajectory.params &&
+         a.controller.name == b.controller.name && a.controller.params == b.controller.params &&
+         a.T == b.T && a.duration == b.duration && a.pose_source == b.pose_source &&
+         same_pose(a.initial_offset, b.initial_offset) && a.backend == b.backend;
+}
+
+const char* to_string(PoseSource source) {
+  return source == PoseSource::truth ? "truth" : "odometry";
+}
+
+Scenario load_scenario(const fs::path& file, const std::vector<std::string>& overrides,
+                       const ScenarioOptions& options) {
+  Context ctx;
+  ctx.repo_root = options.repo_root.empty() ? default_repo_root() : options.repo_root;
+  std::vector<Entry> entries;
+  if (!file.empty()) {
+    entries = read_file(file);
+    ctx.scenario_dir = fs::absolute(file).parent_path();
+  }
+  for (const std::string& o : overrides) apply_override(o, entries);
+
+  Scenario s;
+  auto find = [&](std::string_view key) -> const Entry* {
+    for (const Entry& e : entries)
+      if (e.key == key) return &e;
+    return nullptr;
+  };
+
+  // The trajectory's name decides which trajectory.<param> keys exist.
+  const Entry* traj_entry = find("trajectory.name");
+  std::string traj_origin = traj_entry ? traj_entry->origin : "default";
+  if (traj_entry) {
+    const std::string& name = traj_entry->value;
+    if (name.starts_with(kCsvPrefix)) {
+      fs::path csv = resolve_path(name.substr(kCsvPrefix.size()), "trajectory.name",
+                                  traj_entry->origin, traj_entry->from_set, ctx);
+      s.trajectory.name = std::string(kCsvPrefix) + csv.string();
+    } else {
+      s.trajectory.name = name;
+    }
+  }
+  try {
+    s.trajectory.params = trajectory_defaults(s.trajectory.name);
+  } catch (const std::runtime_error& e) {
+    fail(traj_origin, "trajectory.name", e.what());
+  }
+
+  bool have_duration = false;
+  for (const Entry& e : entries) {
+    s.origins[e.key] = e.origin;
+    const std::string& k = e.key;
+    if (k == "trajectory.name") continue;
+    if (k == "robot.urdf") {
+      s.robot.urdf = resolve_path(e.value, k, e.origin, e.from_set, ctx);
+    } else if (k == "robot.profile") {
+      s.robot.profile = resolve_path(e.value, k, e.origin, e.from_set, ctx);
+    } else if (k == "world.floor_friction") {
+      s.world.floor_friction = parse_number(e);
+      if (s.world.floor_friction < 0) fail(e, "expected a number >= 0, got '" + e.value + "'");
+    } else if (k == "controller.name") {
+      if (e.value.empty()) fail(e, "expected a controller name or a path to a plugin");
+      if (e.value.find('/') != std::string::npos || e.value.ends_with(".so"))
+        s.controller.name = resolve_path(e.value, k, e.origin, e.from_set, ctx).string();
+      else
+        s.controller.name = e.value;
+    } else if (k == "T") {
+      s.T = parse_positive(e);
+    } else if (k == "duration") {
+      s.duration = parse_positive(e);
+      have_duration = true;
+    } else if (k == "pose_source") {
+      if (e.value == "odometry")
+        s.pose_source = PoseSource::odometry;
+      else if (e.value == "truth")
+        s.pose_source = PoseSource::truth;
+      else
+        fail(e, "expected odometry or truth, got '" + e.value + "'");
+    } else if (k == "initial_offset.x") {
+      s.initial_offset.x = parse_number(e);
+    } else if (k == "initial_offset.y") {
+      s.initial_offset.y = parse_number(e);
+    } else if (k == "initial_offset.theta") {
+      s.initial_offset.theta = parse_number(e);
+    } else if (k == "backend") {
+      if (e.value.empty()) fail(e, "expected a backend name such as sim");
+      s.backend = e.value;
+    } else if (k.starts_with("controller.")) {
+      std::string param = k.substr(std::string_view("controller.").size());
+      if (param.find('.') != std::string::npos)
+        fail(e, "controller parameters are flat: expected controller.NAME");
+      if (looks_non_finite(e.value)) fail(e, "NaN and infinity are not allowed");
+      s.controller.params[param] = e.value;
+    } else if (k.starts_with("trajectory.")) {
+      std::string param = k.substr(std::string_view("trajectory.").size());
+      if (!s.trajectory.params.contains(param)) {
+        std::string expected;
+        for (const auto& [name, value] : s.trajectory.params)
+          expected += (expected.empty() ? "" : ", ") + name;
+        fail(e, "unknown parameter of trajectory '" + s.trajectory.name + "'" +
+                    (expected.empty() ? " (it takes none)" : " (expected " + expected + ")"));
+      }
+      s.trajectory.params[param] = parse_positive(e);
+    } else if (contains(kSections, k)) {
+      fail(e, "expected a map of keys, got the value '" + e.value + "'");
+    } else {
+      for (std::string_view leaf : kLeaves)
+        if (k.starts_with(std::string(leaf) + "."))
+          fail(e.origin, std::string(leaf), "expected a value, got a map");
+      std::string known;
+      for (std::string_view leaf : kLeaves) known += std::string(known.empty() ? "" : ", ") += leaf;
+      fail(e,
+           "unknown key (expected one of " + known + ", controller.<param>, trajectory.<param>)");
+    }
+  }
+
+  if (s.robot.urdf.empty())
+    s.robot.urdf = resolve_path(kDefaultUrdf, "robot.urdf", "default", false, ctx);
+  if (s.robot.profile.empty())
+    s.robot.profile = resolve_path(kDefaultProfile, "robot.profile", "default", false, ctx);
+
+  std::unique_ptr<Trajectory> trajectory;
+  try {
+    TrajectoryParams given = s.trajectory.params;
+    trajectory = make_trajectory(s.trajectory.name, given);
+  } catch (const std::runtime_error& e) {
+    fail(traj_origin, "trajectory.name", e.what());
+  }
+  if (!have_duration) {
+    s.duration = trajectory->duration();
+    if (!(s.duration > 0))
+      fail(traj_origin, "duration",
+           "the trajectory's natural duration is 0 (a one-row CSV?): set duration");
+  }
+  return s;
+}
+
+std::string to_yaml(const Scenario& s) {
+  YAML::Emitter out;
+  auto num = [](double x) { return format_number(x); };
+  out << YAML::Comment("tracklab scenario, fully resolved: load it with --config to replay");
+  out << YAML::BeginMap;
+  out << YAML::Key << "robot" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "urdf" << YAML::Value << s.robot.urdf.string();
+  out << YAML::Key << "profile" << YAML::Value << s.robot.profile.string();
+  out << YAML::EndMap;
+  out << YAML::Key << "world" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "floor_friction" << YAML::Value << num(s.world.floor_friction);
+  out << YAML::EndMap;
+  out << YAML::Key << "trajectory" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "name" << YAML::Value << s.trajectory.name;
+  for (const auto& [k, v] : s.trajectory.params) out << YAML::Key << k << YAML::Value << num(v);
+  out << YAML::EndMap;
+  out << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "name" << YAML::Value << s.controller.name;
+  for (const auto& [k, v] : s.controller.params) out << YAML::Key << k << YAML::Value << v;
+  out << YAML::EndMap;
+  out << YAML::Key << "T" << YAML::Value << num(s.T);
+  out << YAML::Key << "duration" << YAML::Value << num(s.duration);
+  out << YAML::Key << "pose_source" << YAML::Value << to_string(s.pose_source);
+  out << YAML::Key << "initial_offset" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "x" << YAML::Value << num(s.initial_offset.x);
+  out << YAML::Key << "y" << YAML::Value << num(s.initial_offset.y);
+  out << YAML::Key << "theta" << YAML::Value << num(s.initial_offset.theta);
+  out << YAML::EndMap;
+  out << YAML::Key << "backend" << YAML::Value << s.backend;
+  out << YAML::EndMap;
+  if (!out.good()) throw std::runtime_error("scenario: cannot write YAML: " + out.GetLastError());
+  return std::string(out.c_str()) + "\n";
+}
+
+}  // namespace tracklab

@@ -1,0 +1,77 @@
+// A run's scenario (worlds/*.yaml, run.yaml): robot, world, trajectory, controller and its
+// parameters, timing, which pose the controller sees, initial offset, backend. SI units.
+//
+// Keys (defaults in brackets):
+//   robot.urdf [robots/pioneer3dx/pioneer3dx.urdf]   robot.profile [robots/pioneer3dx/profile.yaml]
+//   world.floor_friction [0.8]                        backend [sim]
+//   trajectory.name [square], trajectory.<param> (see sim/trajectory.hpp: size, speed)
+//   controller.name [lacr], controller.<param> (any name: the plugin host validates them)
+//   T [0.1] s            duration [one lap of the trajectory] s
+//   pose_source [odometry | truth]
+//   initial_offset.x, .y [0] m, .theta [0] rad: the robot's start pose relative to the first
+//     reference point and the reference's initial heading (x along that heading, y to its left)
+// Relative paths (robot.*, csv:FILE, a controller given by path) resolve against the scenario
+// file's folder, then the repository root; a --set path first against the working directory.
+// Errors are std::runtime_error "FILE:LINE: KEY.PATH: what was expected" (or "--set K=V: ...").
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "experiment/trajectory.hpp"
+#include "core/types.hpp"
+
+namespace tracklab {
+
+// Which pose and speeds the controller is given.
+enum class PoseSource { odometry, truth };
+
+struct Scenario {
+  struct Robot {
+    std::filesystem::path urdf, profile;  // absolute
+  } robot;
+  struct World {
+    double floor_friction = 0.8;  // Coulomb coefficient wheel-floor, 1
+  } world;
+  struct TrajectorySpec {
+    std::string name = "square";  // a built-in name or csv:/absolute/path
+    TrajectoryParams params;      // every parameter, defaults filled in
+  } trajectory;
+  struct ControllerSpec {
+    std::string name = "lacr";                  // plugin name, or absolute path to a plugin
+    std::map<std::string, std::string> params;  // controller.<name>: value as written
+  } controller;
+  double T = 0.1;       // s, control period
+  double duration = 0;  // s
+  PoseSource pose_source = PoseSource::odometry;
+  Pose2 initial_offset;  // m, m, rad
+  std::string backend = "sim";
+
+  // Where each key was set ("FILE:LINE", "--set K=V" or "default"), for later error messages.
+  std::map<std::string, std::string> origins;
+  std::string origin(const std::string& key) const;
+};
+
+// Equal in every resolved value (origins are not compared).
+bool operator==(const Scenario& a, const Scenario& b);
+
+struct ScenarioOptions {
+  // Where robots/ and worlds/ are; empty: core/data_path.hpp's data_root().
+  std::filesystem::path repo_root;
+};
+
+// Loads file (none if empty: defaults only), applies `--set` overrides "a.b=c" in order, fills
+// every default and validates. Throws std::runtime_error naming the file, line and key path.
+Scenario load_scenario(const std::filesystem::path& file,
+                       const std::vector<std::string>& overrides = {},
+                       const ScenarioOptions& options = {});
+
+// The fully resolved scenario as YAML; load_scenario() of it gives an equal Scenario
+// (numbers in shortest round-trip form, so replays are bit-identical).
+std::string to_yaml(const Scenario& scenario);
+
+const char* to_string(PoseSource source);
+
+}  // namespace tracklab

@@ -1,0 +1,67 @@
+#include "physics/sim_backend.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace tracklab {
+
+SimBackend::SimBackend(const RobotProfile& profile, const SimOptions& options)
+    : world_(std::make_unique<World>(options.world)),
+      robot_(std::make_unique<SimRobot>(*world_, profile, options.robot)) {}
+
+SimBackend::SimBackend(const std::filesystem::path& profile_file, const SimOptions& options)
+    : SimBackend(load_profile(profile_file), options) {}
+
+SimBackend::~SimBackend() = default;
+
+std::string SimBackend::name() const {
+  return "sim:" + robot_->body().model().name;
+}
+
+RobotLimits SimBackend::limits() const {
+  const FirmwareParams& p = robot_->firmware().params();
+  return {p.trans_vel_max, p.rot_vel_max};
+}
+
+RobotReport SimBackend::read() {
+  return robot_->firmware().report(time());
+}
+
+void SimBackend::write(const Twist2& command) {
+  if (!std::isfinite(command.v) || !std::isfinite(command.w))
+    throw std::runtime_error("SimBackend::write: command (" + std::to_string(command.v) + ", " +
+                             std::to_string(command.w) + ") is not finite");
+  const RobotLimits l = limits();
+  robot_->firmware().command(
+      time(), {std::clamp(command.v, -l.v_max, l.v_max), std::clamp(command.w, -l.w_max, l.w_max)});
+}
+
+void SimBackend::advance(double period) {
+  if (!std::isfinite(period) || period <= 0)
+    throw std::runtime_error("SimBackend::advance: period must be finite and > 0 s, got " +
+                             std::to_string(period));
+  const double steps = std::round(period / world_->dt());
+  if (steps < 1 || steps > 1e9)
+    throw std::runtime_error("SimBackend::advance: period " + std::to_string(period) +
+                             " s is not between one physics step and 1e9 of them");
+  for (auto n = static_cast<std::int64_t>(steps); n > 0; --n) world_->step();
+}
+
+void SimBackend::stop() noexcept {
+  try {
+    robot_->firmware().command(time(), {0, 0});
+  } catch (...) {  // cannot throw for finite input; stop() must not throw regardless
+  }
+  robot_->firmware().enable(false);
+}
+
+Pose2 SimBackend::pose() const {
+  return robot_->true_pose();
+}
+Twist2 SimBackend::twist() const {
+  return robot_->true_twist();
+}
+
+}  // namespace tracklab

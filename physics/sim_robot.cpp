@@ -1,0 +1,148 @@
+#include "physics/sim_robot.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "physics/world.hpp"
+
+namespace tracklab {
+
+namespace {
+
+[[noreturn]] void fail(const RobotProfile& p, const std::string& what) {
+  throw std::runtime_error(p.file.string() + ": " + what);
+}
+
+// Every link frame in the root link's frame with all joints at zero.
+std::vector<Eigen::Isometry3d> rest_frames(const UrdfModel& m) {
+  std::vector<Eigen::Isometry3d> t(m.links.size(), Eigen::Isometry3d::Identity());
+  for (size_t l = 1; l < m.links.size(); ++l) {
+    const UrdfJoint& j = m.joints[m.links[l].parent_joint];
+    t[l] = t[j.parent] * j.origin;
+  }
+  return t;
+}
+
+}  // namespace
+
+SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOptions& options)
+    : world_(world), profile_(profile), firmware_(profile.firmware), motor_(profile.motor) {
+  UrdfModel model = load_urdf(profile.urdf);
+  const auto rest = rest_frames(model);
+  const std::string keys[2] = {"left_wheel_joint", "right_wheel_joint"};
+  const std::string names[2] = {profile.left_wheel_joint, profile.right_wheel_joint};
+  double base_height = 0;
+  for (int i = 0; i < 2; ++i) {
+    const std::string where = keys[i] + " '" + names[i] + "'";
+    const int j = model.joint_index(names[i]);
+    if (j < 0) fail(profile, where + ": no such joint in " + profile.urdf.string());
+    const UrdfJoint& joint = model.joints[j];
+    if (joint.type != UrdfJoint::Type::Continuous)
+      fail(profile, where + ": a drive wheel needs a continuous joint, this one is " +
+                        (joint.type == UrdfJoint::Type::Fixed      ? "fixed"
+                         : joint.type == UrdfJoint::Type::Revolute ? "revolute"
+                                                                   : "prismatic"));
+    if (names[0] == names[1]) fail(profile, "left and right wheel joints are the same joint");
+    const Eigen::Isometry3d& wheel = rest[joint.child];
+    const Eigen::Vector3d axis = wheel.linear() * joint.axis;  // in the root (body) frame
+    if (std::abs(axis.y()) < 0.99)
+      fail(profile, where + ": axis is not lateral (body y) at rest; not a drive wheel");
+    sign_[i] = axis.y() > 0 ? 1.0 : -1.0;  // + about +y rolls forward on a floor below
+    // The wheel's radius and centre: its cylinder (or sphere) collision.
+    const UrdfLink& link = model.links[joint.child];
+    bool found = false;
+    for (const UrdfCollision& c : link.collisions) {
+      const Eigen::Isometry3d f = wheel * c.origin;
+      const bool cylinder = c.geometry.type == Geometry::Type::Cylinder &&
+                            std::abs(f.linear().col(2).dot(axis)) > 1 - 1e-6;
+      if (cylinder || c.geometry.type == Geometry::Type::Sphere) {
+        radius_[i] = c.geometry.size.x();
+        base_height = std::max(base_height, radius_[i] - f.translation().z());
+        if ((i == 0) != (f.translation().y() > 0))
+          fail(profile, where + ": the wheel is on the " + (i == 0 ? "right" : "left") +
+                            " side (body y " + std::to_string(f.translation().y()) + " m)");
+        found = true;
+        break;
+      }
+    }
+    if (!found)
+      fail(profile, where + ": link '" + link.name +
+                        "' has no cylinder (about the axis) or sphere collision to roll on");
+    joint_[i] = j;
+  }
+
+  MultiBodyOptions mb;
+  mb.base_pose = Eigen::Isometry3d::Identity();
+  mb.base_pose.translation() = Eigen::Vector3d(options.start.x, options.start.y, base_height);
+  mb.base_pose.linear() =
+      Eigen::AngleAxisd(options.start.theta, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  mb.friction = options.tyre_friction;
+  mb.rolling_friction = options.rolling_friction;
+  mb.joint_friction = options.joint_friction;
+  // Rotor inertia reflected through the gearbox, added to each wheel about its axis (Bullet's
+  // multibody has no joint armature; the result is the same for the wheel's spin).
+  for (const auto& n : names) mb.joint_armature[n] = motor_.reflected_inertia();
+  body_ = std::make_unique<UrdfMultiBody>(world, std::move(model), mb);
+
+  const double servo_period = firmware_.servo_period();
+  servo_every_ = std::llround(servo_period / world.dt());
+  if (servo_every_ < 1 ||
+      std::abs(static_cast<double>(servo_every_) * world.dt() - servo_period) > 1e-9 * servo_period)
+    fail(profile, "firmware.servo_rate " + std::to_string(profile.firmware.servo_rate) +
+                      " Hz: the servo period must be a whole number of physics steps of " +
+                      std::to_string(world.dt()) + " s");
+
+  pre_hook_ = world_.add_pre_step([this](std::int64_t) { apply_torques(); });
+  post_hook_ = world_.add_post_step([this](std::int64_t step) {
+    if (step % servo_every_ == 0) servo(static_cast<double>(step) * world_.dt());
+  });
+}
+
+SimRobot::~SimRobot() {
+  world_.remove_hook(pre_hook_);
+  world_.remove_hook(post_hook_);
+}
+
+void SimRobot::apply_torques() {
+  const double duty[2] = {duty_.left, duty_.right};
+  for (int i = 0; i < 2; ++i) {
+    const double speed = sign_[i] * body_->joint_velocity(joint_[i]);
+    out_[i] = motor_.torque(duty[i], speed);
+    body_->add_joint_torque(joint_[i], sign_[i] * out_[i].torque);
+  }
+}
+
+void SimRobot::servo(double time) {
+  duty_ = firmware_.servo(time, encoders());
+}
+
+EncoderCounts SimRobot::encoders() const {
+  const double per_rad = profile_.firmware.encoder_ticks_per_rev / (2 * std::numbers::pi);
+  auto ticks = [&](int i) {
+    return static_cast<std::int64_t>(
+        std::floor(sign_[i] * body_->joint_position(joint_[i]) * per_rad));
+  };
+  return {ticks(0), ticks(1)};
+}
+
+double SimRobot::wheel_speed_left() const {
+  return sign_[0] * body_->joint_velocity(joint_[0]);
+}
+double SimRobot::wheel_speed_right() const {
+  return sign_[1] * body_->joint_velocity(joint_[1]);
+}
+
+Pose2 SimRobot::true_pose() const {
+  const Eigen::Isometry3d t = body_->base_pose();
+  return {t.translation().x(), t.translation().y(), std::atan2(t.linear()(1, 0), t.linear()(0, 0))};
+}
+
+Twist2 SimRobot::true_twist() const {
+  const Eigen::Isometry3d t = body_->base_pose();
+  const Eigen::Vector3d v = body_->base_linear_velocity();
+  const Eigen::Vector3d w = body_->base_angular_velocity();
+  return {t.linear().col(0).dot(v), w.z()};
+}
+
+}  // namespace tracklab

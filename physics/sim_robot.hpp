@@ -1,0 +1,71 @@
+// A simulated differential-drive robot in a World: its URDF as a multibody, a DC motor per drive
+// wheel, and the firmware closing the wheel loops on quantised encoder counts. Several may share
+// one World; each schedules itself on the world's integer step count.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+
+#include "robot/firmware.hpp"
+#include "robot/motor.hpp"
+#include "robot/profile.hpp"
+#include "core/types.hpp"
+#include "physics/urdf_loader.hpp"
+
+namespace tracklab {
+
+class World;
+
+struct SimRobotOptions {
+  Pose2 start;                    // where the axle centre starts on the floor
+  double tyre_friction = 1.0;     // colliders' coefficient; Bullet multiplies it by the floor's
+  double rolling_friction = 0.0;  // m; see FloorParams
+  std::map<std::string, double> joint_friction;  // N m by joint, overrides the URDF's (casters)
+};
+
+class SimRobot {
+ public:
+  // Loads profile.urdf; throws naming the joint if a wheel joint is missing, not continuous, not
+  // lateral, or on the wrong side; throws if the servo rate does not divide the physics rate.
+  SimRobot(World& world, const RobotProfile& profile, const SimRobotOptions& options = {});
+  ~SimRobot();
+  SimRobot(const SimRobot&) = delete;
+  SimRobot& operator=(const SimRobot&) = delete;
+
+  Firmware& firmware() { return firmware_; }
+  const Firmware& firmware() const { return firmware_; }
+  UrdfMultiBody& body() { return *body_; }
+  const UrdfMultiBody& body() const { return *body_; }
+  const RobotProfile& profile() const { return profile_; }
+
+  Pose2 true_pose() const;           // axle centre (the URDF root link) in the world, yaw
+  Twist2 true_twist() const;         // body-frame forward speed of the axle centre, yaw rate
+  EncoderCounts encoders() const;    // wheel angle x ticks / 2 pi, floored, + forward
+  double wheel_speed_left() const;   // rad/s, + forward
+  double wheel_speed_right() const;  // rad/s, + forward
+  double wheel_radius_left() const { return radius_[0]; }   // m, from the URDF's collision
+  double wheel_radius_right() const { return radius_[1]; }  // m
+  WheelDuty duty() const { return duty_; }                  // as last set by the firmware
+  Motor::Output motor_left() const { return out_[0]; }      // last step's motor state
+  Motor::Output motor_right() const { return out_[1]; }
+
+ private:
+  void apply_torques();     // every physics step: motors from the held duty and wheel speeds
+  void servo(double time);  // every servo period: encoders -> firmware -> duties
+
+  World& world_;
+  RobotProfile profile_;
+  Firmware firmware_;
+  Motor motor_;
+  std::unique_ptr<UrdfMultiBody> body_;
+  int joint_[2] = {-1, -1};  // URDF joint index, left and right
+  double sign_[2] = {1, 1};  // +1 where the joint's positive rotation drives forward
+  double radius_[2] = {0, 0};
+  std::int64_t servo_every_ = 1;  // physics steps per servo period
+  WheelDuty duty_;
+  Motor::Output out_[2];
+  int pre_hook_ = -1, post_hook_ = -1;
+};
+
+}  // namespace tracklab

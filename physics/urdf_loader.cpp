@@ -1,0 +1,637 @@
+#include "physics/urdf_loader.hpp"
+
+#include <btBulletDynamicsCommon.h>
+#include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
+#include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
+#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "physics/world.hpp"
+
+namespace tracklab {
+
+namespace {
+
+[[noreturn]] void fail(const std::filesystem::path& file, const std::string& what) {
+  throw std::runtime_error(file.string() + ": " + what);
+}
+
+// urdfdom reports through console_bridge; collect its messages to put them in our exception.
+class CaptureHandler : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level < console_bridge::CONSOLE_BRIDGE_LOG_WARN) return;
+    if (!messages.empty()) messages += "; ";
+    messages += text;
+  }
+  std::string messages;
+};
+
+std::mutex urdfdom_mutex;  // console_bridge's handler is process-global
+
+bool finite(const Eigen::Isometry3d& t) {
+  return t.matrix().allFinite();
+}
+
+Eigen::Isometry3d to_iso(const urdf::Pose& p) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
+  Eigen::Quaterniond q(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z);
+  if (q.coeffs().allFinite() && q.norm() > 0)
+    t.linear() = q.normalized().toRotationMatrix();
+  else
+    t.linear() = Eigen::Matrix3d::Constant(std::nan(""));  // caught by the finiteness check
+  return t;
+}
+
+Geometry to_geometry(const urdf::GeometrySharedPtr& g, const std::filesystem::path& file,
+                     const std::string& where) {
+  if (!g) fail(file, where + ": no geometry");
+  Geometry out;
+  switch (g->type) {
+    case urdf::Geometry::BOX: {
+      auto b = std::static_pointer_cast<urdf::Box>(g);
+      out.type = Geometry::Type::Box;
+      out.size = Eigen::Vector3d(b->dim.x, b->dim.y, b->dim.z);
+      break;
+    }
+    case urdf::Geometry::CYLINDER: {
+      auto c = std::static_pointer_cast<urdf::Cylinder>(g);
+      out.type = Geometry::Type::Cylinder;
+      out.size = Eigen::Vector3d(c->radius, c->radius, c->length);
+      break;
+    }
+    case urdf::Geometry::SPHERE: {
+      auto s = std::static_pointer_cast<urdf::Sphere>(g);
+      out.type = Geometry::Type::Sphere;
+      out.size = Eigen::Vector3d::Constant(s->radius);
+      break;
+    }
+    case urdf::Geometry::MESH: {
+      auto m = std::static_pointer_cast<urdf::Mesh>(g);
+      out.type = Geometry::Type::Mesh;
+      out.size = Eigen::Vector3d(m->scale.x, m->scale.y, m->scale.z);
+      out.mesh = m->filename;
+      break;
+    }
+  }
+  if (!out.size.allFinite() || (out.size.array() <= 0).any())
+    fail(file, where + ": geometry dimensions must be finite and > 0");
+  return out;
+}
+
+// Positive definite, with a relative floor so round-off on a valid tensor never trips it.
+bool positive_definite(const Eigen::Matrix3d& inertia) {
+  if (!inertia.allFinite()) return false;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(inertia, Eigen::EigenvaluesOnly);
+  const Eigen::Vector3d l = es.eigenvalues();
+  return l.minCoeff() > 1e-12 * std::max(1.0, l.maxCoeff());
+}
+
+// urdfdom reads some numbers leniently ("nan" as a mass becomes 0): check every numeric
+// attribute's tokens ourselves before it sees them.
+void check_numbers(const std::string& xml, const std::filesystem::path& file) {
+  static const std::set<std::string> numeric = {
+      "xyz",    "rpy",      "value",   "ixx",      "ixy",    "ixz",   "iyy",
+      "iyz",    "izz",      "size",    "radius",   "length", "lower", "upper",
+      "effort", "velocity", "damping", "friction", "rgba",   "scale"};
+  // Each attribute: NAME = "VALUE" (or 'VALUE'); a plain scan, no XML semantics needed.
+  for (size_t eq = xml.find('='); eq != std::string::npos; eq = xml.find('=', eq + 1)) {
+    size_t e = eq;
+    while (e > 0 && std::isspace(static_cast<unsigned char>(xml[e - 1]))) --e;
+    size_t b = e;
+    while (b > 0 && (std::isalnum(static_cast<unsigned char>(xml[b - 1])) || xml[b - 1] == '_'))
+      --b;
+    size_t q = eq + 1;
+    while (q < xml.size() && std::isspace(static_cast<unsigned char>(xml[q]))) ++q;
+    if (b == e || q >= xml.size() || (xml[q] != '"' && xml[q] != '\'')) continue;
+    const size_t close = xml.find(xml[q], q + 1);
+    if (close == std::string::npos) return;  // malformed: urdfdom will say so
+    const std::string name = xml.substr(b, e - b);
+    if (!numeric.count(name)) continue;
+    const std::string value = xml.substr(q + 1, close - q - 1);
+    std::istringstream tokens(value);
+    std::string tok;
+    while (tokens >> tok) {
+      char* end = nullptr;
+      const double v = std::strtod(tok.c_str(), &end);
+      if (end == tok.c_str() || *end != '\0' || !std::isfinite(v)) {
+        const auto line = 1 + std::count(xml.begin(), xml.begin() + static_cast<long>(b), '\n');
+        fail(file, "line " + std::to_string(line) + ": " + name + "=\"" + value +
+                       "\": expected finite numbers");
+      }
+    }
+  }
+}
+
+}  // namespace
+
+int UrdfModel::link_index(const std::string& n) const {
+  for (size_t i = 0; i < links.size(); ++i)
+    if (links[i].name == n) return static_cast<int>(i);
+  return -1;
+}
+
+int UrdfModel::joint_index(const std::string& n) const {
+  for (size_t i = 0; i < joints.size(); ++i)
+    if (joints[i].name == n) return static_cast<int>(i);
+  return -1;
+}
+
+double UrdfModel::total_mass() const {
+  double m = 0;
+  for (const auto& l : links) m += l.mass;
+  return m;
+}
+
+UrdfModel load_urdf(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) fail(file, "cannot open the URDF file");
+  std::stringstream buf;
+  buf << in.rdbuf();
+  const std::string xml = buf.str();
+  check_numbers(xml, file);
+
+  urdf::ModelInterfaceSharedPtr parsed;
+  std::string messages;
+  {
+    std::lock_guard<std::mutex> lock(urdfdom_mutex);
+    CaptureHandler capture;
+    console_bridge::useOutputHandler(&capture);
+    try {
+      parsed = urdf::parseURDF(xml);
+    } catch (const std::exception& e) {
+      capture.messages += e.what();
+    }
+    console_bridge::restorePreviousOutputHandler();
+    messages = capture.messages;
+  }
+  if (!parsed) fail(file, "not a valid URDF: " + (messages.empty() ? "urdfdom failed" : messages));
+  if (!parsed->getRoot()) fail(file, "URDF has no root link");
+
+  UrdfModel model;
+  model.name = parsed->getName();
+  model.file = file;
+
+  // Depth-first from the root so every parent precedes its children (deterministic: urdfdom keeps
+  // children in name order).
+  std::vector<std::pair<urdf::LinkConstSharedPtr, int>> stack{{parsed->getRoot(), -1}};
+  while (!stack.empty()) {
+    auto [link, parent_joint] = stack.back();
+    stack.pop_back();
+    const int index = static_cast<int>(model.links.size());
+    UrdfLink out;
+    out.name = link->name;
+    out.parent_joint = parent_joint;
+    const std::string where = "link '" + link->name + "'";
+    if (link->inertial) {
+      const urdf::Inertial& i = *link->inertial;
+      out.has_inertial = true;
+      out.mass = i.mass;
+      out.inertial_origin = to_iso(i.origin);
+      out.inertia << i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz;
+      if (!std::isfinite(out.mass) || !finite(out.inertial_origin) || !out.inertia.allFinite())
+        fail(file, where + ": inertial has a non-finite value");
+      if (out.mass <= 0)
+        fail(file, where + ": mass must be > 0 kg, got " + std::to_string(out.mass));
+      if (!positive_definite(out.inertia))
+        fail(file, where + ": inertia tensor is not positive definite");
+    }
+    for (const auto& v : link->visual_array) {
+      UrdfVisual vis;
+      vis.geometry = to_geometry(v->geometry, file, where + " visual");
+      vis.origin = to_iso(v->origin);
+      if (!finite(vis.origin)) fail(file, where + ": visual origin has a non-finite value");
+      if (v->material) {
+        const auto& c = v->material->color;
+        vis.rgba = Eigen::Vector4d(c.r, c.g, c.b, c.a);
+        if (!vis.rgba.allFinite()) fail(file, where + ": material colour has a non-finite value");
+      }
+      out.visuals.push_back(vis);
+    }
+    for (const auto& c : link->collision_array) {
+      UrdfCollision col;
+      col.geometry = to_geometry(c->geometry, file, where + " collision");
+      if (col.geometry.type == Geometry::Type::Mesh)
+        fail(file, where + ": mesh collisions are not supported (use box, cylinder or sphere)");
+      col.origin = to_iso(c->origin);
+      if (!finite(col.origin)) fail(file, where + ": collision origin has a non-finite value");
+      out.collisions.push_back(col);
+    }
+    model.links.push_back(std::move(out));
+
+    // Push in reverse so children come out in urdfdom's order.
+    for (auto it = link->child_joints.rbegin(); it != link->child_joints.rend(); ++it) {
+      const urdf::Joint& j = **it;
+      UrdfJoint joint;
+      joint.name = j.name;
+      joint.parent = index;
+      const std::string jwhere = "joint '" + j.name + "'";
+      switch (j.type) {
+        case urdf::Joint::FIXED:
+          joint.type = UrdfJoint::Type::Fixed;
+          break;
+        case urdf::Joint::CONTINUOUS:
+          joint.type = UrdfJoint::Type::Continuous;
+          break;
+        case urdf::Joint::REVOLUTE:
+          joint.type = UrdfJoint::Type::Revolute;
+          break;
+        case urdf::Joint::PRISMATIC:
+          joint.type = UrdfJoint::Type::Prismatic;
+          break;
+        default:
+          fail(file, jwhere + ": unsupported joint type (fixed, continuous, revolute, prismatic)");
+      }
+      joint.origin = to_iso(j.parent_to_joint_origin_transform);
+      if (!finite(joint.origin)) fail(file, jwhere + ": origin has a non-finite value");
+      joint.axis = Eigen::Vector3d(j.axis.x, j.axis.y, j.axis.z);
+      if (joint.type != UrdfJoint::Type::Fixed) {
+        if (!joint.axis.allFinite() || joint.axis.norm() < 1e-9)
+          fail(file, jwhere + ": axis must be a finite non-zero vector");
+        joint.axis.normalize();
+      }
+      if (joint.type == UrdfJoint::Type::Revolute || joint.type == UrdfJoint::Type::Prismatic) {
+        if (!j.limits) fail(file, jwhere + ": needs <limit lower upper>");
+        joint.lower = j.limits->lower;
+        joint.upper = j.limits->upper;
+        if (!std::isfinite(joint.lower) || !std::isfinite(joint.upper) || joint.lower > joint.upper)
+          fail(file, jwhere + ": limits must be finite with lower <= upper");
+      }
+      if (j.dynamics) {
+        joint.damping = j.dynamics->damping;
+        joint.friction = j.dynamics->friction;
+        if (!std::isfinite(joint.damping) || !std::isfinite(joint.friction) || joint.damping < 0 ||
+            joint.friction < 0)
+          fail(file, jwhere + ": dynamics damping and friction must be finite and >= 0");
+      }
+      const int jindex = static_cast<int>(model.joints.size());
+      model.joints.push_back(joint);
+      auto child = parsed->getLink(j.child_link_name);
+      if (!child) fail(file, jwhere + ": child link '" + j.child_link_name + "' not found");
+      stack.emplace_back(child, jindex);
+    }
+  }
+  for (size_t l = 0; l < model.links.size(); ++l)
+    if (model.links[l].parent_joint >= 0)
+      model.joints[model.links[l].parent_joint].child = static_cast<int>(l);
+  return model;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+
+btVector3 bt(const Eigen::Vector3d& v) {
+  return btVector3(v.x(), v.y(), v.z());
+}
+Eigen::Vector3d eig(const btVector3& v) {
+  return Eigen::Vector3d(v.x(), v.y(), v.z());
+}
+
+btQuaternion bt_quat(const Eigen::Matrix3d& r) {
+  Eigen::Quaterniond q(r);
+  return btQuaternion(q.x(), q.y(), q.z(), q.w());
+}
+
+btTransform bt(const Eigen::Isometry3d& t) {
+  return btTransform(bt_quat(t.linear()), bt(Eigen::Vector3d(t.translation())));
+}
+
+Eigen::Isometry3d eig(const btTransform& t) {
+  const btQuaternion q = t.getRotation();
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()).toRotationMatrix();
+  out.translation() = eig(t.getOrigin());
+  return out;
+}
+
+}  // namespace
+
+// One rigid body of the multibody: a movable-jointed link plus everything fixed to it.
+struct Body {
+  int root_link = 0;
+  int parent_body = -1;  // -1 for the base
+  int joint = -1;        // URDF joint into root_link, -1 for the base
+  double mass = 0;
+  Eigen::Isometry3d com =
+      Eigen::Isometry3d::Identity();                    // principal inertial frame, root-link frame
+  Eigen::Vector3d principal = Eigen::Vector3d::Zero();  // principal moments, kg m^2
+};
+
+struct UrdfMultiBody::Impl {
+  std::vector<Body> bodies;                     // bodies[0] is the base; Bullet link = index - 1
+  std::vector<int> link_body;                   // URDF link -> body
+  std::vector<Eigen::Isometry3d> link_in_body;  // URDF link frame in its body's root-link frame
+  std::vector<int> joint_bullet;                // URDF joint -> Bullet link, -1 if fixed
+  std::vector<std::unique_ptr<btCollisionShape>> shapes;
+  std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
+  std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints;
+  std::vector<std::pair<int, double>> damping;  // Bullet link, N m s/rad
+  int hook = -1;
+  mutable btAlignedObjectArray<btQuaternion> scratch_rot;
+  mutable btAlignedObjectArray<btVector3> scratch_pos;
+
+  Eigen::Isometry3d body_world(const btMultiBody& mb, int b) const {
+    if (b == 0) return eig(mb.getBaseWorldTransform());
+    return eig(mb.getLink(b - 1).m_cachedWorldTransform);
+  }
+};
+
+UrdfMultiBody::UrdfMultiBody(World& world, UrdfModel model, const MultiBodyOptions& options)
+    : world_(world), model_(std::move(model)), impl_(std::make_unique<Impl>()) {
+  const auto& file = model_.file;
+  Impl& im = *impl_;
+  const size_t nl = model_.links.size();
+  im.link_body.assign(nl, -1);
+  im.link_in_body.assign(nl, Eigen::Isometry3d::Identity());
+  im.joint_bullet.assign(model_.joints.size(), -1);
+
+  for (const auto& [name, v] : options.joint_friction)
+    if (model_.joint_index(name) < 0 || !std::isfinite(v) || v < 0)
+      fail(file, "joint friction for '" + name + "': no such joint or not a finite value >= 0");
+  for (const auto& [name, v] : options.joint_armature) {
+    int j = model_.joint_index(name);
+    if (j < 0 || model_.joints[j].type == UrdfJoint::Type::Fixed ||
+        model_.joints[j].type == UrdfJoint::Type::Prismatic || !std::isfinite(v) || v < 0)
+      fail(file, "armature for '" + name + "': needs a rotating joint and a finite value >= 0");
+  }
+
+  // Group links into bodies (parents come first in model_.links, so one pass suffices).
+  for (size_t l = 0; l < nl; ++l) {
+    const UrdfLink& link = model_.links[l];
+    if (link.parent_joint < 0 || model_.joints[link.parent_joint].type != UrdfJoint::Type::Fixed) {
+      Body b;
+      b.root_link = static_cast<int>(l);
+      b.joint = link.parent_joint;
+      if (b.joint >= 0) {
+        const int parent_link = model_.joints[b.joint].parent;
+        b.parent_body = im.link_body[parent_link];
+      }
+      im.link_body[l] = static_cast<int>(im.bodies.size());
+      im.bodies.push_back(b);
+    } else {
+      const UrdfJoint& j = model_.joints[link.parent_joint];
+      im.link_body[l] = im.link_body[j.parent];
+      im.link_in_body[l] = im.link_in_body[j.parent] * j.origin;
+    }
+  }
+  for (size_t b = 1; b < im.bodies.size(); ++b)
+    im.joint_bullet[im.bodies[b].joint] = static_cast<int>(b) - 1;
+
+  // Mass properties of each body about its own centre of mass, in its root-link frame.
+  for (size_t bi = 0; bi < im.bodies.size(); ++bi) {
+    Body& b = im.bodies[bi];
+    double mass = 0;
+    Eigen::Vector3d moment = Eigen::Vector3d::Zero();
+    for (size_t l = 0; l < nl; ++l) {
+      if (im.link_body[l] != static_cast<int>(bi) || !model_.links[l].has_inertial) continue;
+      const UrdfLink& link = model_.links[l];
+      mass += link.mass;
+      moment += link.mass * (im.link_in_body[l] * link.inertial_origin).translation();
+    }
+    const std::string where = "link '" + model_.links[b.root_link].name + "'";
+    if (mass <= 0)
+      fail(file, where + ": a moving body needs mass (no <inertial> on it or its fixed children)");
+    const Eigen::Vector3d c = moment / mass;
+    Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
+    for (size_t l = 0; l < nl; ++l) {
+      if (im.link_body[l] != static_cast<int>(bi) || !model_.links[l].has_inertial) continue;
+      const UrdfLink& link = model_.links[l];
+      const Eigen::Isometry3d f = im.link_in_body[l] * link.inertial_origin;
+      const Eigen::Vector3d d = f.translation() - c;
+      inertia += f.linear() * link.inertia * f.linear().transpose() +
+                 link.mass * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose());
+    }
+    if (b.joint >= 0) {
+      auto it = options.joint_armature.find(model_.joints[b.joint].name);
+      // The root-link frame is the joint frame, so the axis is the joint's own.
+      if (it != options.joint_armature.end()) {
+        const Eigen::Vector3d& a = model_.joints[b.joint].axis;
+        inertia += it->second * a * a.transpose();
+      }
+    }
+    inertia = 0.5 * (inertia + inertia.transpose());
+    if (!positive_definite(inertia)) fail(file, where + ": inertia is not positive definite");
+    b.mass = mass;
+    b.com = Eigen::Isometry3d::Identity();
+    b.com.translation() = c;
+    const bool diagonal = inertia(0, 1) == 0 && inertia(0, 2) == 0 && inertia(1, 2) == 0;
+    if (diagonal) {
+      b.principal = inertia.diagonal();
+    } else {
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(inertia);
+      Eigen::Matrix3d v = es.eigenvectors();
+      if (v.determinant() < 0) v.col(2) = -v.col(2);  // a rotation, not a reflection
+      b.principal = es.eigenvalues();
+      b.com.linear() = v;
+    }
+  }
+
+  // The multibody: Bullet's link frames are the bodies' principal inertial frames.
+  const Body& base = im.bodies[0];
+  const int nlinks = static_cast<int>(im.bodies.size()) - 1;
+  body_ = new btMultiBody(nlinks, base.mass, bt(base.principal), options.fixed_base, false);
+  body_->setBaseWorldTransform(bt(options.base_pose * base.com));
+  for (int k = 0; k < nlinks; ++k) {
+    const Body& b = im.bodies[k + 1];
+    const Body& p = im.bodies[b.parent_body];
+    const UrdfJoint& j = model_.joints[b.joint];
+    const Eigen::Isometry3d joint_in_parent = im.link_in_body[j.parent] * j.origin;
+    const Eigen::Isometry3d in_a = p.com.inverse() * joint_in_parent;  // joint in parent COM frame
+    const Eigen::Isometry3d in_b = b.com.inverse();                    // joint in this COM frame
+    const btQuaternion rot_parent_to_this = bt_quat(in_b.linear() * in_a.linear().transpose());
+    const btVector3 axis = bt(Eigen::Vector3d(in_b.linear() * j.axis));
+    const btVector3 pivot_in_parent = bt(Eigen::Vector3d(in_a.translation()));
+    const btVector3 pivot_to_com = bt(Eigen::Vector3d(-in_b.translation()));
+    if (j.type == UrdfJoint::Type::Prismatic)
+      body_->setupPrismatic(k, b.mass, bt(b.principal), b.parent_body - 1, rot_parent_to_this, axis,
+                            pivot_in_parent, pivot_to_com, true);
+    else
+      body_->setupRevolute(k, b.mass, bt(b.principal), b.parent_body - 1, rot_parent_to_this, axis,
+                           pivot_in_parent, pivot_to_com, true);
+  }
+  body_->finalizeMultiDof();
+  // Bullet's defaults damp every body by 4 % per second; physics here has no such loss.
+  body_->setLinearDamping(0);
+  body_->setAngularDamping(0);
+  body_->setUseGyroTerm(true);
+  body_->setCanSleep(false);
+  body_->setHasSelfCollision(false);
+  world_.bullet().addMultiBody(body_);
+
+  // Colliders: one compound per body holding its links' primitives, in the body's COM frame.
+  std::vector<std::unique_ptr<btCompoundShape>> compounds(im.bodies.size());
+  for (size_t l = 0; l < nl; ++l) {
+    const int bi = im.link_body[l];
+    const Body& b = im.bodies[bi];
+    for (const UrdfCollision& c : model_.links[l].collisions) {
+      const Eigen::Isometry3d local = b.com.inverse() * im.link_in_body[l] * c.origin;
+      std::unique_ptr<btConvexInternalShape> shape;
+      const Eigen::Vector3d& s = c.geometry.size;
+      double margin = options.collision_margin;
+      if (c.geometry.type == Geometry::Type::Box) {
+        shape = std::make_unique<btBoxShape>(bt(Eigen::Vector3d(0.5 * s)));
+        margin = std::min(margin, 0.2 * 0.5 * s.minCoeff());
+      } else if (c.geometry.type == Geometry::Type::Cylinder) {
+        shape = std::make_unique<btCylinderShapeZ>(btVector3(s.x(), s.x(), 0.5 * s.z()));
+        margin = std::min(margin, 0.2 * std::min(s.x(), 0.5 * s.z()));
+        const UrdfJoint* j = b.joint >= 0 ? &model_.joints[b.joint] : nullptr;
+        if (options.round_tyres && j && j->type != UrdfJoint::Type::Prismatic && bi != 0) {
+          // Cylinder axis and centre in the joint frame: a wheel if both lie on the joint axis.
+          const Eigen::Isometry3d in_joint = im.link_in_body[l] * c.origin;
+          const Eigen::Vector3d axis = in_joint.linear().col(2);
+          const Eigen::Vector3d centre = in_joint.translation();
+          const bool on_axis = (centre - centre.dot(j->axis) * j->axis).norm() < 1e-6;
+          if (std::abs(axis.dot(j->axis)) > 1 - 1e-9 && on_axis)
+            margin = std::min(0.5 * s.z(), 0.5 * s.x());
+        }
+      } else {
+        shape = std::make_unique<btSphereShape>(s.x());  // its margin is its radius
+      }
+      if (c.geometry.type != Geometry::Type::Sphere) shape->setMargin(margin);
+      if (!compounds[bi]) compounds[bi] = std::make_unique<btCompoundShape>(false);
+      compounds[bi]->addChildShape(bt(local), shape.get());
+      im.shapes.push_back(std::move(shape));
+    }
+  }
+  for (size_t bi = 0; bi < im.bodies.size(); ++bi) {
+    if (!compounds[bi]) continue;
+    const int link = static_cast<int>(bi) - 1;
+    auto col = std::make_unique<btMultiBodyLinkCollider>(body_, link);
+    col->setCollisionShape(compounds[bi].get());
+    col->setFriction(options.friction);
+    col->setRollingFriction(options.rolling_friction);
+    col->setSpinningFriction(options.spinning_friction);
+    col->setRestitution(0);
+    world_.bullet().addCollisionObject(col.get(), btBroadphaseProxy::DefaultFilter,
+                                       btBroadphaseProxy::AllFilter);
+    if (link < 0)
+      body_->setBaseCollider(col.get());
+    else
+      body_->getLink(link).m_collider = col.get();
+    im.colliders.push_back(std::move(col));
+    im.shapes.push_back(std::move(compounds[bi]));
+  }
+  body_->forwardKinematics(im.scratch_rot, im.scratch_pos);
+  body_->updateCollisionObjectWorldTransforms(im.scratch_rot, im.scratch_pos);
+
+  // Joint limits, Coulomb friction (a zero-velocity motor whose impulse is capped at friction x dt)
+  // and viscous damping (a torque each step).
+  for (size_t ji = 0; ji < model_.joints.size(); ++ji) {
+    const UrdfJoint& j = model_.joints[ji];
+    const int link = im.joint_bullet[ji];
+    if (link < 0) continue;
+    if (j.type == UrdfJoint::Type::Revolute || j.type == UrdfJoint::Type::Prismatic) {
+      auto c = std::make_unique<btMultiBodyJointLimitConstraint>(body_, link, j.lower, j.upper);
+      world_.bullet().addMultiBodyConstraint(c.get());
+      im.constraints.push_back(std::move(c));
+    }
+    double friction = j.friction;
+    if (auto it = options.joint_friction.find(j.name); it != options.joint_friction.end())
+      friction = it->second;
+    if (friction > 0) {
+      auto c = std::make_unique<btMultiBodyJointMotor>(body_, link, 0.0, friction * world_.dt());
+      world_.bullet().addMultiBodyConstraint(c.get());
+      im.constraints.push_back(std::move(c));
+    }
+    if (j.damping > 0) im.damping.emplace_back(link, j.damping);
+  }
+  if (!im.damping.empty()) {
+    im.hook = world_.add_pre_step([this](std::int64_t) {
+      for (const auto& [link, d] : impl_->damping)
+        body_->addJointTorque(link, -d * body_->getJointVel(link));
+    });
+  }
+}
+
+UrdfMultiBody::~UrdfMultiBody() {
+  Impl& im = *impl_;
+  if (im.hook >= 0) world_.remove_hook(im.hook);
+  for (auto& c : im.constraints) world_.bullet().removeMultiBodyConstraint(c.get());
+  for (auto& c : im.colliders) world_.bullet().removeCollisionObject(c.get());
+  world_.bullet().removeMultiBody(body_);
+  delete body_;
+}
+
+double UrdfMultiBody::mass() const {
+  double m = body_->getBaseMass();
+  for (int i = 0; i < body_->getNumLinks(); ++i) m += body_->getLinkMass(i);
+  return m;
+}
+
+int UrdfMultiBody::bullet_link(int joint) const {
+  if (joint < 0 || joint >= static_cast<int>(model_.joints.size()))
+    fail(model_.file, "joint index " + std::to_string(joint) + " out of range");
+  const int link = impl_->joint_bullet[joint];
+  if (link < 0) fail(model_.file, "joint '" + model_.joints[joint].name + "' is fixed");
+  return link;
+}
+
+double UrdfMultiBody::joint_position(int joint) const {
+  return body_->getJointPos(bullet_link(joint));
+}
+
+double UrdfMultiBody::joint_velocity(int joint) const {
+  return body_->getJointVel(bullet_link(joint));
+}
+
+void UrdfMultiBody::add_joint_torque(int joint, double effort) {
+  body_->addJointTorque(bullet_link(joint), effort);
+}
+
+void UrdfMultiBody::set_joint_state(int joint, double position, double velocity) {
+  const int link = bullet_link(joint);
+  body_->setJointPos(link, position);
+  body_->setJointVel(link, velocity);
+  body_->forwardKinematics(impl_->scratch_rot, impl_->scratch_pos);
+  body_->updateCollisionObjectWorldTransforms(impl_->scratch_rot, impl_->scratch_pos);
+}
+
+Eigen::Isometry3d UrdfMultiBody::link_pose(int link) const {
+  if (link < 0 || link >= static_cast<int>(model_.links.size()))
+    fail(model_.file, "link index " + std::to_string(link) + " out of range");
+  const Impl& im = *impl_;
+  const int b = im.link_body[link];
+  if (b > 0) body_->forwardKinematics(im.scratch_rot, im.scratch_pos);  // refreshes the link cache
+  return im.body_world(*body_, b) * im.bodies[b].com.inverse() * im.link_in_body[link];
+}
+
+Eigen::Vector3d UrdfMultiBody::base_linear_velocity() const {
+  const Eigen::Isometry3d com = eig(body_->getBaseWorldTransform());
+  const Eigen::Vector3d origin = base_pose().translation();
+  return eig(body_->getBaseVel()) + eig(body_->getBaseOmega()).cross(origin - com.translation());
+}
+
+Eigen::Vector3d UrdfMultiBody::base_angular_velocity() const {
+  return eig(body_->getBaseOmega());
+}
+
+std::vector<UrdfMultiBody::PlacedVisual> UrdfMultiBody::visuals() const {
+  const Impl& im = *impl_;
+  body_->forwardKinematics(im.scratch_rot, im.scratch_pos);
+  std::vector<PlacedVisual> out;
+  for (size_t l = 0; l < model_.links.size(); ++l) {
+    const int b = im.link_body[l];
+    const Eigen::Isometry3d link =
+        im.body_world(*body_, b) * im.bodies[b].com.inverse() * im.link_in_body[l];
+    for (const UrdfVisual& v : model_.links[l].visuals)
+      out.push_back({static_cast<int>(l), &v, link * v.origin});
+  }
+  return out;
+}
+
+}  // namespace tracklab

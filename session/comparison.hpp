@@ -1,0 +1,43 @@
+// One scenario run once per controller, and the ISE table in the paper's shape (rows e_x, e_y,
+// e_v, e_w; a column per controller), printed and written as CSV and JSON.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "session/recording.hpp"
+#include "session/run_session.hpp"
+
+namespace tracklab::session {
+
+struct ComparisonColumn {
+  std::string controller;
+  RunOutcome outcome;
+  std::filesystem::path dir;  // its log.csv, metrics.json, run.yaml
+};
+
+struct Comparison {
+  std::string title;
+  std::vector<ComparisonColumn> columns;
+  std::vector<std::string> files;  // the video and the figures written for it
+  bool complete() const;           // every run ran to its end
+};
+
+// Runs `base` with controller.name set to each of `controllers` into out_dir/<controller>/,
+// writes out_dir/{ise.csv,ise.json}. With recording.video set, all robots race in one video.
+Comparison run_comparison(const std::string& title, const Scenario& base,
+                          const std::vector<std::string>& controllers,
+                          const std::optional<std::filesystem::path>& models,
+                          const std::filesystem::path& out_dir, const RecordingOptions& recording,
+                          const RunControl& control = {});
+
+// ISE against the pose the controller saw (odometry, as the paper measured) or ground truth.
+const ErrorComponents& ise_of(const Metrics& m, bool truth);
+
+// The table as text; `paper` (one ErrorComponents per column, same order) is printed beside it.
+std::string format_ise_table(const Comparison& c, bool truth,
+                             const std::vector<ErrorComponents>* paper = nullptr);
+
+}  // namespace tracklab::session

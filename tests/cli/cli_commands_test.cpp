@@ -1,0 +1,220 @@
+// The `tracklab` command as a user runs it: outputs, bit-identical replay, Ctrl-C, bad input.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "tests/support/temp_dir.hpp"
+
+namespace fs = std::filesystem;
+using tracklab::test::TempDir;
+
+namespace {
+
+struct Result {
+  int rc = -1;
+  std::string output;  // stdout and stderr together
+};
+
+Result tracklab(const std::string& args) {
+  const std::string cmd = std::string(TRACKLAB_EXE) + " " + args + " 2>&1";
+  Result r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  while (std::fgets(buf.data(), buf.size(), p)) r.output += buf.data();
+  const int status = pclose(p);
+  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string slurp(const fs::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  std::string world(const char* name) const {
+    return (fs::path(TRACKLAB_SOURCE_DIR) / "worlds" / name).string();
+  }
+  TempDir tmp_{"tracklab_cli"};
+  fs::path dir_ = tmp_.path();
+};
+
+TEST_F(Cli, RunWritesTheThreeOutputs) {
+  const Result r = tracklab("run --config " + world("paper-square.yaml") +
+                            " --duration 5 --no-plots --out " + (dir_ / "a").string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const std::string log = slurp(dir_ / "a/log.csv");
+  EXPECT_EQ(log.substr(0, log.find('\n')),
+            "t,x_ref,y_ref,x,y,theta,v,w,v_ref,w_ref,v_cmd,w_cmd,x_true,y_true,theta_true,"
+            "v_true,w_true");
+  // 5 s at T = 0.1 s: samples at 0, 0.1, ..., 5.0 -> 51 rows after the header.
+  EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 52);
+  const std::string metrics = slurp(dir_ / "a/metrics.json");
+  EXPECT_NE(metrics.find("\"ise\""), std::string::npos);
+  EXPECT_NE(metrics.find("\"interrupted\": false"), std::string::npos) << metrics;
+  const std::string run = slurp(dir_ / "a/run.yaml");
+  EXPECT_NE(run.find("k_theta:"), std::string::npos) << "every parameter resolved:\n" << run;
+  EXPECT_NE(run.find("T: 0.1"), std::string::npos) << run;
+}
+
+TEST_F(Cli, ReplayOfRunYamlIsBitIdentical) {
+  ASSERT_EQ(tracklab("run --config " + world("paper-circle.yaml") +
+                     " --controller pi --duration 8 --no-plots --out " + (dir_ / "a").string())
+                .rc,
+            0);
+  const Result r = tracklab("run --config " + (dir_ / "a/run.yaml").string() +
+                            " --no-plots --out " + (dir_ / "b").string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  EXPECT_EQ(slurp(dir_ / "a/log.csv"), slurp(dir_ / "b/log.csv"));
+  EXPECT_EQ(slurp(dir_ / "a/metrics.json"), slurp(dir_ / "b/metrics.json"));
+  EXPECT_EQ(slurp(dir_ / "a/run.yaml"), slurp(dir_ / "b/run.yaml"));
+}
+
+TEST_F(Cli, UnknownKeyIsNamedAndNothingIsWritten) {
+  const Result r = tracklab("run --config " + world("paper-square.yaml") +
+                            " --set trajectory.sise=3 --out " + (dir_ / "a").string());
+  EXPECT_NE(r.rc, 0);
+  EXPECT_NE(r.output.find("trajectory.sise"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "a"));
+}
+
+TEST_F(Cli, UnknownControllerParameterIsNamed) {
+  const Result r =
+      tracklab("run --controller lacr --set controller.k_z=0.5 --out " + (dir_ / "a").string());
+  EXPECT_NE(r.rc, 0);
+  EXPECT_NE(r.output.find("k_z"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "a"));
+}
+
+TEST_F(Cli, GainOutsideItsRangeIsRefused) {
+  const Result r =
+      tracklab("run --controller lacr --set controller.k_x=1.5 --out " + (dir_ / "a").string());
+  EXPECT_NE(r.rc, 0);
+  EXPECT_NE(r.output.find("k_x"), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, MissingControllerIsNamed) {
+  const Result r = tracklab("run --controller no-such-controller --out " + (dir_ / "a").string());
+  EXPECT_NE(r.rc, 0);
+  EXPECT_NE(r.output.find("no-such-controller"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "a"));
+}
+
+// A controller that throws: the error names it, the run stops, the log and the metrics stay.
+TEST_F(Cli, ControllerFailureStopsAndKeepsTheLog) {
+  const std::string plugin =
+      std::string(TRACKLAB_BINARY_DIR) + "/tests/controllers/plugins/libtracklab_faulty.so";
+  const Result r = tracklab("run --controller " + plugin +
+                            " --set controller.mode=throw --duration 2 --no-plots --out " +
+                            (dir_ / "a").string());
+  EXPECT_EQ(r.rc, 1) << r.output;
+  EXPECT_NE(r.output.find("faulty"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("compute exploded"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir_ / "a/log.csv"));
+  EXPECT_NE(slurp(dir_ / "a/metrics.json").find("compute exploded"), std::string::npos);
+}
+
+TEST_F(Cli, BadTrajectoryCsvNamesTheLine) {
+  std::ofstream(dir_ / "path.csv") << "t,x,y\n0,0,0\n1,0.3,oops\n";
+  const Result r = tracklab("run --trajectory csv:" + (dir_ / "path.csv").string() + " --out " +
+                            (dir_ / "a").string());
+  EXPECT_NE(r.rc, 0);
+  EXPECT_NE(r.output.find("path.csv:3"), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, OddVideoSizeIsRefusedBeforeTheRun) {
+  const Result r = tracklab("run --duration 2 --video " + (dir_ / "v.mp4").string() +
+                            " --resolution 641x480 --out " + (dir_ / "a").string());
+  EXPECT_NE(r.rc, 0);
+  EXPECT_FALSE(fs::exists(dir_ / "a")) << "a refused run leaves no output folder";
+  EXPECT_FALSE(fs::exists(dir_ / "v.mp4"));
+}
+
+TEST_F(Cli, UnknownCameraIsRefused) {
+  const Result r = tracklab("run --duration 2 --video " + (dir_ / "v.mp4").string() +
+                            " --camera sideways --out " + (dir_ / "a").string());
+  EXPECT_NE(r.rc, 0);
+  EXPECT_NE(r.output.find("top-down"), std::string::npos)
+      << "lists the valid cameras: " << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "a/log.csv"));
+}
+
+// SIGINT mid-run: the robot is stopped, what ran is logged, metrics say so, exit code 130.
+TEST_F(Cli, InterruptKeepsTheLogAndMarksMetrics) {
+  const std::string out = (dir_ / "a").string();
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int null = ::open("/dev/null", O_WRONLY);
+    dup2(null, 1);
+    dup2(null, 2);
+    // Long enough that the signal arrives mid-run on any machine.
+    execl(TRACKLAB_EXE, TRACKLAB_EXE, "run", "--duration", "100000", "--no-plots", "--out",
+          out.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Wait until the run is under way (its temporary log exists), then interrupt it.
+  for (int i = 0; i < 600 && !fs::exists(dir_ / "a/log.csv.tmp"); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const std::string log = slurp(dir_ / "a/log.csv");
+  EXPECT_GT(std::count(log.begin(), log.end(), '\n'), 2) << "rows were logged";
+  EXPECT_NE(slurp(dir_ / "a/metrics.json").find("\"interrupted\": true"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir_ / "a/log.csv.tmp"));
+}
+
+// Recording splits each control period into frames; the physics steps are the same, so the log
+// must be too. The video lasts the run: 4 s at 10 fps plus the frame at t = 0.
+TEST_F(Cli, RecordingLeavesTheRunUnchanged) {
+  ASSERT_EQ(tracklab("run --duration 4 --no-plots --out " + (dir_ / "a").string()).rc, 0);
+  const std::string video = (dir_ / "v.mp4").string();
+  const Result r = tracklab("run --duration 4 --no-plots --video " + video +
+                            " --resolution 320x240 --fps 10 --out " + (dir_ / "b").string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  EXPECT_EQ(slurp(dir_ / "a/log.csv"), slurp(dir_ / "b/log.csv"));
+  FILE* p = popen(("ffprobe -v error -count_frames -select_streams v:0 -show_entries "
+                   "stream=codec_name,width,height,nb_read_frames -of csv=p=0 " +
+                   video)
+                      .c_str(),
+                  "r");
+  ASSERT_NE(p, nullptr);
+  char line[256] = {};
+  ASSERT_NE(std::fgets(line, sizeof line, p), nullptr);
+  pclose(p);
+  EXPECT_EQ(std::string(line), "h264,320,240,41\n");
+}
+
+TEST_F(Cli, CompareWritesThePaperShapedTable) {
+  const Result r = tracklab("compare --controllers lacr,pi --config " + world("paper-square.yaml") +
+                            " --duration 6 --no-plots --out " + dir_.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  for (const char* row : {"e_x", "e_y", "e_v", "e_w"})
+    EXPECT_NE(r.output.find(row), std::string::npos) << r.output;
+  const std::string csv = slurp(dir_ / "ise.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "component,unit,source,lacr,pi");
+  EXPECT_TRUE(fs::exists(dir_ / "ise.json"));
+  EXPECT_TRUE(fs::exists(dir_ / "lacr/log.csv"));
+  EXPECT_TRUE(fs::exists(dir_ / "pi/log.csv"));
+}
+
+}  // namespace

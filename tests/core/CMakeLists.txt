@@ -1,0 +1,1 @@
+tracklab_add_gtests(LIBS tracklab_core TESTS core_angle_test core_format_test)

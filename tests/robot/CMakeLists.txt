@@ -1,0 +1,2 @@
+tracklab_add_gtests(LIBS tracklab_robot
+  TESTS robot_firmware_test robot_fopdt_test robot_profile_test)

@@ -1,1 +1,0 @@
-tracklab_add_gtests(tracklab_sim)
