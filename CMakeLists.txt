@@ -31,6 +31,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+# Optional: sweeps over MPI ranks (Open MPI); without it the build has threads only.
+find_package(MPI COMPONENTS CXX)
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 
@@ -47,6 +49,23 @@ add_subdirectory(render)
 add_subdirectory(session)
 add_subdirectory(apps/cli)
 
+# The Python module (python/): on when pybind11 and Debian's Python 3 headers are there. Always
+# /usr/bin/python3 unless told otherwise: Debian's numpy, pytest and matplotlib are for it.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module)
+if(Python3_FOUND)
+  find_package(pybind11 CONFIG)
+endif()
+if(Python3_FOUND AND pybind11_FOUND)
+  set(_tracklab_python_default ON)
+else()
+  set(_tracklab_python_default OFF)
+endif()
+option(TRACKLAB_BUILD_PYTHON "Build the Python module (needs pybind11-dev, python3-dev)"
+       ${_tracklab_python_default})
+
 # The shipped robots/ and worlds/: linked into the build tree's share/tracklab (found there by
 # core/data_path.cpp next to the executable) and installed under share/tracklab.
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/tracklab)
@@ -57,6 +76,11 @@ endforeach()
 
 if(TRACKLAB_BUILD_TESTS)
   enable_testing()
+endif()
+if(TRACKLAB_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+if(TRACKLAB_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)

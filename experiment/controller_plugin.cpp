@@ -97,6 +97,8 @@ std::vector<ControllerParam> check_params(const tl_controller_plugin& d, const s
   return out;
 }
 
+void check_table(Library& lib);
+
 Library open_library(const fs::path& path, const std::string& requested) {
   Library lib;
   lib.path = path;
@@ -124,7 +126,14 @@ Library open_library(const fs::path& path, const std::string& requested) {
   }
   if (!lib.desc)
     throw ControllerError(lib.label + ": " + TRACKLAB_CONTROLLER_ENTRY + "() returned NULL");
+  check_table(lib);
+  return lib;
+}
+
+// The description's checks, the same for a dlopen()ed plugin and an in-process table.
+void check_table(Library& lib) {
   const tl_controller_plugin& d = *lib.desc;
+  const fs::path& path = lib.path;
   if (d.abi_version != TRACKLAB_CONTROLLER_ABI_VERSION)
     throw ControllerError(lib.label + ": wrong ABI version " + std::to_string(d.abi_version) +
                           ", this host expects " + std::to_string(TRACKLAB_CONTROLLER_ABI_VERSION) +
@@ -140,7 +149,6 @@ Library open_library(const fs::path& path, const std::string& requested) {
   if (!missing.empty())
     throw ControllerError(lib.label + ": missing function(s) in its table: " + join(missing, ", "));
   lib.params = check_params(d, lib.label);
-  return lib;
 }
 
 // Finds libtracklab_<name>.so on the search path, or throws listing every folder tried.
@@ -193,13 +201,15 @@ std::vector<fs::path> controller_search_path() {
   if (const char* env = std::getenv("TRACKLAB_PLUGIN_PATH"))
     for (const std::string& d : split(env, ':'))
       if (!d.empty()) dirs.emplace_back(d);
-#ifdef TRACKLAB_HOST_BUILD_PLUGIN_DIR
-  dirs.emplace_back(TRACKLAB_HOST_BUILD_PLUGIN_DIR);
-#endif
+  // An installed program's own plugins first, so one installed beside a build tree never loads
+  // the build's; the build's folder after, for the programs and tests run from it.
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec)
     dirs.push_back((exe.parent_path() / TRACKLAB_HOST_INSTALL_PLUGIN_REL).lexically_normal());
+#ifdef TRACKLAB_HOST_BUILD_PLUGIN_DIR
+  dirs.emplace_back(TRACKLAB_HOST_BUILD_PLUGIN_DIR);
+#endif
   std::vector<fs::path> unique;
   for (auto& d : dirs) {
     d = d.lexically_normal();
@@ -284,6 +294,22 @@ Controller Controller::load(const std::string& name_or_path) {
   impl->summary = d.summary ? d.summary : "";
   guarded(impl->lib.label, "create", [&] { impl->self = d.create(); });
   if (!impl->self) throw ControllerError(impl->lib.label + ": create() returned NULL");
+  return Controller(std::move(impl));
+}
+
+Controller Controller::from_table(const tl_controller_plugin* table, void* self,
+                                  std::shared_ptr<void> owner, fs::path path) {
+  auto impl = std::make_unique<Impl>();
+  impl->lib.handle = std::move(owner);
+  impl->lib.desc = table;
+  impl->lib.path = std::move(path);
+  impl->lib.label = "controller " + impl->lib.path.string();
+  if (!table) throw ControllerError(impl->lib.label + ": no function table");
+  check_table(impl->lib);
+  if (!self) throw ControllerError(impl->lib.label + ": no instance");
+  impl->name = table->name;
+  impl->summary = table->summary ? table->summary : "";
+  impl->self = self;
   return Controller(std::move(impl));
 }
 

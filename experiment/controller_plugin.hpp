@@ -44,7 +44,7 @@ struct ControllerInfo {
 };
 
 // Folders searched for libtracklab_<name>.so, in order: each entry of TRACKLAB_PLUGIN_PATH
-// (colon-separated), this build's plugin folder, <exe>/../lib/tracklab/plugins.
+// (colon-separated), <exe>/../lib/tracklab/plugins (an install), this build's plugin folder.
 std::vector<std::filesystem::path> controller_search_path();
 
 // Every plugin on the search path; a name found twice is listed once, from the first folder.
@@ -56,6 +56,12 @@ class Controller {
   // name_or_path: a name ("lacr") searched on controller_search_path(), or a file (contains '/'
   // or ends in .so). Checks the ABI version and the plugin's description.
   static Controller load(const std::string& name_or_path);
+  // An in-process controller (e.g. one written in Python): `table` describes it as a plugin would
+  // and `self` is its instance, already created; both go through the same checks and guards as a
+  // loaded plugin. `owner` keeps table and instance alive; destroy(self) runs before it is
+  // released. `path` only names it in messages and path().
+  static Controller from_table(const tl_controller_plugin* table, void* self,
+                               std::shared_ptr<void> owner, std::filesystem::path path);
 
   Controller(Controller&&) noexcept;
   Controller& operator=(Controller&&) noexcept;

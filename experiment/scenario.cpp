@@ -21,13 +21,19 @@ constexpr std::string_view kCsvPrefix = "csv:";
 constexpr const char* kDefaultUrdf = "robots/pioneer3dx/pioneer3dx.urdf";
 constexpr const char* kDefaultProfile = "robots/pioneer3dx/profile.yaml";
 
-constexpr std::array<std::string_view, 12> kLeaves{
-    "robot.urdf",       "robot.profile",        "world.floor_friction",
-    "trajectory.name",  "controller.name",      "T",
-    "duration",         "pose_source",          "initial_offset.x",
-    "initial_offset.y", "initial_offset.theta", "backend"};
-constexpr std::array<std::string_view, 5> kSections{"robot", "world", "trajectory", "controller",
-                                                    "initial_offset"};
+constexpr auto kLeaves = std::to_array<std::string_view>(
+    {"robot.urdf", "robot.profile", "robot.mass_scale", "robot.inertia_scale",
+     "robot.wheel_radius_scale", "robot.payload.mass", "robot.payload.x", "robot.payload.y",
+     "robot.payload.z", "world.floor_friction", "trajectory.name", "controller.name", "T",
+     "duration", "pose_source", "initial_offset.x", "initial_offset.y", "initial_offset.theta",
+     "backend"});
+constexpr auto kSections =
+    std::to_array<std::string_view>({"robot", "robot.payload", "robot.motor", "robot.firmware",
+                                     "robot.models", "robot.models.linear", "robot.models.angular",
+                                     "world", "trajectory", "controller", "initial_offset"});
+// The profile's sections a robot.<section>.<key> override may name.
+constexpr auto kProfileSections =
+    std::to_array<std::string_view>({"robot.motor.", "robot.firmware.", "robot.models."});
 
 // One scalar of the scenario, flattened to its dotted key path.
 struct Entry {
@@ -155,10 +161,43 @@ fs::path resolve_path(const std::string& value, const std::string& key, const st
   fail(origin, key, "file not found: '" + value + "' (looked for " + looked + ")");
 }
 
+// Levenshtein distance, for "did you mean" on a misspelt key.
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// " (did you mean X?)" for the nearest known key within a third of its length, else "".
+std::string nearest(std::string_view key, const std::vector<std::string>& known) {
+  std::string best;
+  std::size_t best_d = key.size() / 3 + 1;
+  for (const std::string& k : known)
+    if (std::size_t d = edit_distance(key, k); d < best_d) best_d = d, best = k;
+  return best.empty() ? "" : " (did you mean " + best + "?)";
+}
+
+// Every robot.* key a scenario may hold, for suggestions.
+std::vector<std::string> robot_keys() {
+  std::vector<std::string> out;
+  for (std::string_view leaf : kLeaves)
+    if (leaf.starts_with("robot.")) out.emplace_back(leaf);
+  for (const std::string& k : profile_number_keys()) out.push_back("robot." + k);
+  return out;
+}
+
 fs::path default_repo_root() {
   return data_root();
 }
-
 
 }  // namespace
 
@@ -171,12 +210,48 @@ bool operator==(const Scenario& a, const Scenario& b) {
   auto same_pose = [](const Pose2& p, const Pose2& q) {
     return p.x == q.x && p.y == q.y && p.theta == q.theta;
   };
-  return a.robot.urdf == b.robot.urdf && a.robot.profile == b.robot.profile &&
+  const auto& ra = a.robot;
+  const auto& rb = b.robot;
+  const bool same_robot = ra.profile_overrides == rb.profile_overrides &&
+                          ra.mass_scale == rb.mass_scale && ra.inertia_scale == rb.inertia_scale &&
+                          ra.payload.mass == rb.payload.mass && ra.payload.x == rb.payload.x &&
+                          ra.payload.y == rb.payload.y && ra.payload.z == rb.payload.z &&
+                          ra.wheel_radius_scale == rb.wheel_radius_scale;
+  return same_robot && a.robot.urdf == b.robot.urdf && a.robot.profile == b.robot.profile &&
          a.world.floor_friction == b.world.floor_friction &&
          a.trajectory.name == b.trajectory.name && a.trajectory.params == b.trajectory.params &&
          a.controller.name == b.controller.name && a.controller.params == b.controller.params &&
          a.T == b.T && a.duration == b.duration && a.pose_source == b.pose_source &&
          same_pose(a.initial_offset, b.initial_offset) && a.backend == b.backend;
+}
+
+RobotProfile load_robot_profile(const Scenario& s) {
+  RobotProfile profile = load_profile(s.robot.profile);
+  profile.urdf = s.robot.urdf;  // the scenario may swap the body and keep the drive train
+  for (const auto& [path, value] : s.robot.profile_overrides) {
+    try {
+      set_profile_number(profile, path, value);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(s.origin("robot." + path) + ": robot." + e.what());
+    }
+  }
+  validate(profile.firmware, s.robot.profile.string() + " with the scenario's robot overrides");
+  return profile;
+}
+
+std::vector<std::string> robot_variation_keys(const Scenario& s) {
+  std::vector<std::string> keys;
+  const Scenario::Robot& r = s.robot;
+  for (const auto& [path, value] : r.profile_overrides) keys.push_back("robot." + path);
+  if (r.mass_scale != 1) keys.push_back("robot.mass_scale");
+  if (r.inertia_scale != 1) keys.push_back("robot.inertia_scale");
+  if (r.wheel_radius_scale != 1) keys.push_back("robot.wheel_radius_scale");
+  if (r.payload.mass != 0) keys.push_back("robot.payload.mass");
+  if (r.payload.x != 0) keys.push_back("robot.payload.x");
+  if (r.payload.y != 0) keys.push_back("robot.payload.y");
+  if (r.payload.z != 0) keys.push_back("robot.payload.z");
+  std::sort(keys.begin(), keys.end());
+  return keys;
 }
 
 const char* to_string(PoseSource source) {
@@ -221,6 +296,7 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
   }
 
   bool have_duration = false;
+  std::vector<const Entry*> profile_entries;  // robot.<section>.<key>, checked once all are read
   for (const Entry& e : entries) {
     s.origins[e.key] = e.origin;
     const std::string& k = e.key;
@@ -229,6 +305,30 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
       s.robot.urdf = resolve_path(e.value, k, e.origin, e.from_set, ctx);
     } else if (k == "robot.profile") {
       s.robot.profile = resolve_path(e.value, k, e.origin, e.from_set, ctx);
+    } else if (k == "robot.mass_scale") {
+      s.robot.mass_scale = parse_positive(e);
+    } else if (k == "robot.inertia_scale") {
+      s.robot.inertia_scale = parse_positive(e);
+    } else if (k == "robot.wheel_radius_scale") {
+      s.robot.wheel_radius_scale = parse_positive(e);
+    } else if (k == "robot.payload.mass") {
+      s.robot.payload.mass = parse_number(e);
+      if (s.robot.payload.mass < 0) fail(e, "expected a mass >= 0 kg, got '" + e.value + "'");
+    } else if (k == "robot.payload.x") {
+      s.robot.payload.x = parse_number(e);
+    } else if (k == "robot.payload.y") {
+      s.robot.payload.y = parse_number(e);
+    } else if (k == "robot.payload.z") {
+      s.robot.payload.z = parse_number(e);
+    } else if (std::any_of(kProfileSections.begin(), kProfileSections.end(),
+                           [&](std::string_view p) { return k.starts_with(p); })) {
+      s.robot.profile_overrides[k.substr(std::string_view("robot.").size())] = parse_number(e);
+      profile_entries.push_back(&e);
+    } else if (k.starts_with("robot.profile.")) {
+      fail(e,
+           "robot.profile is the profile file; set a profile key as robot.SECTION.KEY (e.g. "
+           "robot." +
+               k.substr(std::string_view("robot.profile.").size()) + ")");
     } else if (k == "world.floor_friction") {
       s.world.floor_friction = parse_number(e);
       if (s.world.floor_friction < 0) fail(e, "expected a number >= 0, got '" + e.value + "'");
@@ -281,10 +381,16 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
       for (std::string_view leaf : kLeaves)
         if (k.starts_with(std::string(leaf) + "."))
           fail(e.origin, std::string(leaf), "expected a value, got a map");
+      if (k.starts_with("robot."))
+        fail(e,
+             "unknown key" + nearest(k, robot_keys()) +
+                 " (robot keys: robot.urdf, robot.profile, robot.mass_scale, "
+                 "robot.inertia_scale, robot.wheel_radius_scale, robot.payload.{mass,x,y,z}, "
+                 "robot.motor.<key>, robot.firmware.<key>, robot.models.{linear,angular}.<key>)");
       std::string known;
       for (std::string_view leaf : kLeaves) known += std::string(known.empty() ? "" : ", ") += leaf;
-      fail(e,
-           "unknown key (expected one of " + known + ", controller.<param>, trajectory.<param>)");
+      fail(e, "unknown key (expected one of " + known +
+                  ", robot.{motor,firmware,models}.<key>, controller.<param>, trajectory.<param>)");
     }
   }
 
@@ -292,6 +398,34 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
     s.robot.urdf = resolve_path(kDefaultUrdf, "robot.urdf", "default", false, ctx);
   if (s.robot.profile.empty())
     s.robot.profile = resolve_path(kDefaultProfile, "robot.profile", "default", false, ctx);
+
+  // Profile overrides: each checked as the profile file's own value would be, then the whole
+  // profile's consistency (e.g. stall_duty <= max_duty) once all of them are in.
+  if (!profile_entries.empty()) {
+    RobotProfile profile = load_profile(s.robot.profile);
+    for (const Entry* e : profile_entries) {
+      const std::string path = e->key.substr(std::string_view("robot.").size());
+      try {
+        set_profile_number(profile, path, s.robot.profile_overrides.at(path));
+      } catch (const std::invalid_argument& error) {
+        std::string what = error.what();
+        if (what.starts_with(path + ": ")) what.erase(0, path.size() + 2);
+        fail(*e, what + nearest(e->key, robot_keys()));
+      }
+    }
+    try {
+      validate(profile.firmware, "");
+    } catch (const std::runtime_error& error) {
+      // "": firmware.KEY: what": blame the override of KEY if there is one, else the first.
+      std::string what = error.what();
+      if (what.starts_with(": ")) what.erase(0, 2);
+      const Entry* blame = profile_entries.front();
+      for (const Entry* e : profile_entries)
+        if (what.starts_with(e->key.substr(std::string_view("robot.").size()) + ":")) blame = e;
+      fail(blame->origin, blame->key,
+           "with the overrides applied to " + s.robot.profile.string() + ": robot." + what);
+    }
+  }
 
   std::unique_ptr<Trajectory> trajectory;
   try {
@@ -317,6 +451,33 @@ std::string to_yaml(const Scenario& s) {
   out << YAML::Key << "robot" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "urdf" << YAML::Value << s.robot.urdf.string();
   out << YAML::Key << "profile" << YAML::Value << s.robot.profile.string();
+  out << YAML::Key << "mass_scale" << YAML::Value << num(s.robot.mass_scale);
+  out << YAML::Key << "inertia_scale" << YAML::Value << num(s.robot.inertia_scale);
+  out << YAML::Key << "wheel_radius_scale" << YAML::Value << num(s.robot.wheel_radius_scale);
+  out << YAML::Key << "payload" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "mass" << YAML::Value << num(s.robot.payload.mass);
+  out << YAML::Key << "x" << YAML::Value << num(s.robot.payload.x);
+  out << YAML::Key << "y" << YAML::Value << num(s.robot.payload.y);
+  out << YAML::Key << "z" << YAML::Value << num(s.robot.payload.z);
+  out << YAML::EndMap;
+  // Profile overrides nested as they are spelt (motor:, firmware:, models: linear:); the map is
+  // sorted, so keys sharing a section are adjacent.
+  std::vector<std::string> open;  // the sections currently open
+  for (const auto& [path, value] : s.robot.profile_overrides) {
+    std::vector<std::string> parts = split(path, '.');
+    const std::string leaf = parts.back();
+    parts.pop_back();
+    std::size_t common = 0;
+    while (common < open.size() && common < parts.size() && open[common] == parts[common]) ++common;
+    for (std::size_t i = open.size(); i > common; --i) out << YAML::EndMap;
+    open.resize(common);
+    for (std::size_t i = common; i < parts.size(); ++i) {
+      out << YAML::Key << parts[i] << YAML::Value << YAML::BeginMap;
+      open.push_back(parts[i]);
+    }
+    out << YAML::Key << leaf << YAML::Value << num(value);
+  }
+  for (std::size_t i = 0; i < open.size(); ++i) out << YAML::EndMap;
   out << YAML::EndMap;
   out << YAML::Key << "world" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "floor_friction" << YAML::Value << num(s.world.floor_friction);

@@ -3,6 +3,11 @@
 //
 // Keys (defaults in brackets):
 //   robot.urdf [robots/pioneer3dx/pioneer3dx.urdf]   robot.profile [robots/pioneer3dx/profile.yaml]
+//   robot.motor.<key>, robot.firmware.<key>, robot.models.linear.<key>, robot.models.angular.<key>
+//     [the profile's]: any numeric key of the profile file, same path and same checks
+//   robot.mass_scale [1], robot.inertia_scale [1] (every link; see physics BodyVariation)
+//   robot.payload.mass [0] kg, robot.payload.x, .y, .z [0] m in the root (axle-centre) frame
+//   robot.wheel_radius_scale [1]: true drive-wheel radius against the URDF's
 //   world.floor_friction [0.8]                        backend [sim]
 //   trajectory.name [square], trajectory.<param> (see sim/trajectory.hpp: size, speed)
 //   controller.name [lacr], controller.<param> (any name: the plugin host validates them)
@@ -10,8 +15,9 @@
 //   pose_source [odometry | truth]
 //   initial_offset.x, .y [0] m, .theta [0] rad: the robot's start pose relative to the first
 //     reference point and the reference's initial heading (x along that heading, y to its left)
-// Relative paths (robot.*, csv:FILE, a controller given by path) resolve against the scenario
-// file's folder, then the repository root; a --set path first against the working directory.
+// Relative paths (robot.urdf, robot.profile, csv:FILE, a controller given by path) resolve
+// against the scenario file's folder, then the repository root; a --set path first against the
+// working directory.
 // Errors are std::runtime_error "FILE:LINE: KEY.PATH: what was expected" (or "--set K=V: ...").
 #pragma once
 
@@ -20,8 +26,9 @@
 #include <string>
 #include <vector>
 
-#include "experiment/trajectory.hpp"
 #include "core/types.hpp"
+#include "experiment/trajectory.hpp"
+#include "robot/profile.hpp"
 
 namespace tracklab {
 
@@ -31,6 +38,15 @@ enum class PoseSource { odometry, truth };
 struct Scenario {
   struct Robot {
     std::filesystem::path urdf, profile;  // absolute
+    // Profile keys set by the scenario, "firmware.wheel_radius_left" -> value (SI), sorted.
+    std::map<std::string, double> profile_overrides;
+    double mass_scale = 1;     // every link's mass and inertia tensor
+    double inertia_scale = 1;  // every link's inertia tensor, on top of mass_scale
+    struct Payload {
+      double mass = 0;             // kg, a point mass fixed to the root link
+      double x = 0, y = 0, z = 0;  // m, in the root link's frame (x forward, z up)
+    } payload;
+    double wheel_radius_scale = 1;  // true drive-wheel radius / the URDF's
   } robot;
   struct World {
     double floor_friction = 0.8;  // Coulomb coefficient wheel-floor, 1
@@ -73,5 +89,13 @@ Scenario load_scenario(const std::filesystem::path& file,
 std::string to_yaml(const Scenario& scenario);
 
 const char* to_string(PoseSource source);
+
+// The scenario's profile: robot.profile loaded, its URDF replaced by robot.urdf and the
+// robot.<section>.<key> overrides applied and validated. Throws like load_profile.
+RobotProfile load_robot_profile(const Scenario& scenario);
+
+// The robot.* keys that change the robot (profile overrides, scales, payload) set away from
+// their defaults, in key order: what a backend that cannot vary a real robot must refuse.
+std::vector<std::string> robot_variation_keys(const Scenario& scenario);
 
 }  // namespace tracklab

@@ -40,7 +40,9 @@ enum class RunStatus { running, complete, interrupted, failed };
 
 class TrackingRun {
  public:
-  // Checks T and duration (finite, positive) and resets the (configured) controller.
+  // Checks T and duration (finite, positive) and resets the (configured) controller. Keeps
+  // references: the backend, the controller and the reference must outlive the TrackingRun (a
+  // session::PreparedRun owns all three). Not thread-safe; separate runs are independent.
   TrackingRun(Backend& backend, Controller& controller, const Trajectory& reference,
               const RunConfig& config);
 

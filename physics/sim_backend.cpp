@@ -42,11 +42,7 @@ void SimBackend::advance(double period) {
   if (!std::isfinite(period) || period <= 0)
     throw std::runtime_error("SimBackend::advance: period must be finite and > 0 s, got " +
                              std::to_string(period));
-  const double steps = std::round(period / world_->dt());
-  if (steps < 1 || steps > 1e9)
-    throw std::runtime_error("SimBackend::advance: period " + std::to_string(period) +
-                             " s is not between one physics step and 1e9 of them");
-  for (auto n = static_cast<std::int64_t>(steps); n > 0; --n) world_->step();
+  for (std::int64_t n = world_->steps_for(period); n > 0; --n) world_->step();
 }
 
 void SimBackend::stop() noexcept {

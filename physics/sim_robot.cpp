@@ -29,6 +29,14 @@ std::vector<Eigen::Isometry3d> rest_frames(const UrdfModel& m) {
 SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOptions& options)
     : world_(world), profile_(profile), firmware_(profile.firmware), motor_(profile.motor) {
   UrdfModel model = load_urdf(profile.urdf);
+  try {
+    apply(model, options.body);
+  } catch (const std::invalid_argument& e) {
+    fail(profile, std::string("body variation: ") + e.what());
+  }
+  const double scale = options.wheel_radius_scale;
+  if (!std::isfinite(scale) || !(scale > 0))
+    fail(profile, "wheel_radius_scale: expected a finite number > 0, got " + std::to_string(scale));
   const auto rest = rest_frames(model);
   const std::string keys[2] = {"left_wheel_joint", "right_wheel_joint"};
   const std::string names[2] = {profile.left_wheel_joint, profile.right_wheel_joint};
@@ -50,13 +58,23 @@ SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOpti
       fail(profile, where + ": axis is not lateral (body y) at rest; not a drive wheel");
     sign_[i] = axis.y() > 0 ? 1.0 : -1.0;  // + about +y rolls forward on a floor below
     // The wheel's radius and centre: its cylinder (or sphere) collision.
-    const UrdfLink& link = model.links[joint.child];
+    UrdfLink& link = model.links[joint.child];
     bool found = false;
-    for (const UrdfCollision& c : link.collisions) {
+    for (UrdfCollision& c : link.collisions) {
       const Eigen::Isometry3d f = wheel * c.origin;
       const bool cylinder = c.geometry.type == Geometry::Type::Cylinder &&
                             std::abs(f.linear().col(2).dot(axis)) > 1 - 1e-6;
       if (cylinder || c.geometry.type == Geometry::Type::Sphere) {
+        if (scale != 1) {
+          // The tyre visual of the same radius follows, so a render shows the wheel that rolls.
+          for (UrdfVisual& v : link.visuals)
+            if (v.geometry.type == c.geometry.type && v.geometry.size.x() == c.geometry.size.x())
+              v.geometry.size.head<2>() *= scale;
+          if (c.geometry.type == Geometry::Type::Sphere)
+            c.geometry.size *= scale;
+          else
+            c.geometry.size.head<2>() *= scale;
+        }
         radius_[i] = c.geometry.size.x();
         base_height = std::max(base_height, radius_[i] - f.translation().z());
         if ((i == 0) != (f.translation().y() > 0))

@@ -7,11 +7,11 @@
 #include <memory>
 #include <string>
 
+#include "core/types.hpp"
+#include "physics/urdf_loader.hpp"
 #include "robot/firmware.hpp"
 #include "robot/motor.hpp"
 #include "robot/profile.hpp"
-#include "core/types.hpp"
-#include "physics/urdf_loader.hpp"
 
 namespace tracklab {
 
@@ -22,12 +22,17 @@ struct SimRobotOptions {
   double tyre_friction = 1.0;     // colliders' coefficient; Bullet multiplies it by the floor's
   double rolling_friction = 0.0;  // m; see FloorParams
   std::map<std::string, double> joint_friction;  // N m by joint, overrides the URDF's (casters)
+  BodyVariation body;                            // mass, inertia and payload against the URDF's
+  // True drive-wheel radius against the URDF's (both tyres, collision and visual): the firmware
+  // still believes the profile's firmware.wheel_radius_*, so this is a real odometry error.
+  double wheel_radius_scale = 1;
 };
 
 class SimRobot {
  public:
-  // Loads profile.urdf; throws naming the joint if a wheel joint is missing, not continuous, not
-  // lateral, or on the wrong side; throws if the servo rate does not divide the physics rate.
+  // Loads profile.urdf and applies options.body; throws naming the joint if a wheel joint is
+  // missing, not continuous, not lateral, or on the wrong side; throws if the servo rate does not
+  // divide the physics rate.
   SimRobot(World& world, const RobotProfile& profile, const SimRobotOptions& options = {});
   ~SimRobot();
   SimRobot(const SimRobot&) = delete;

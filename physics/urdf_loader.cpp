@@ -19,6 +19,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/format.hpp"
 #include "physics/world.hpp"
 
 namespace tracklab {
@@ -289,6 +290,42 @@ UrdfModel load_urdf(const std::filesystem::path& file) {
     if (model.links[l].parent_joint >= 0)
       model.joints[model.links[l].parent_joint].child = static_cast<int>(l);
   return model;
+}
+
+void apply(UrdfModel& model, const BodyVariation& v) {
+  auto bad = [](const std::string& what) { throw std::invalid_argument(what); };
+  if (!std::isfinite(v.mass_scale) || !(v.mass_scale > 0))
+    bad("mass_scale: expected a finite number > 0, got " + format_number(v.mass_scale));
+  if (!std::isfinite(v.inertia_scale) || !(v.inertia_scale > 0))
+    bad("inertia_scale: expected a finite number > 0, got " + format_number(v.inertia_scale));
+  if (!std::isfinite(v.payload_mass) || v.payload_mass < 0)
+    bad("payload.mass: expected a finite number >= 0 kg, got " + format_number(v.payload_mass));
+  if (!v.payload_position.allFinite()) bad("payload position: expected finite numbers (m)");
+  if (model.links.empty()) bad("the model has no links");
+  for (UrdfLink& link : model.links) {
+    if (!link.has_inertial) continue;
+    link.mass *= v.mass_scale;
+    link.inertia *= v.mass_scale * v.inertia_scale;
+  }
+  if (v.payload_mass == 0) return;
+  // A point mass: zero inertia about its own centre; the root body's tensor gains m d^2 terms
+  // when the multibody merges fixed links into their parent.
+  std::string name = "payload";
+  while (model.link_index(name) >= 0) name += "_";
+  UrdfLink link;
+  link.name = name;
+  link.parent_joint = static_cast<int>(model.joints.size());
+  link.has_inertial = true;
+  link.mass = v.payload_mass;
+  link.inertial_origin.translation() = v.payload_position;
+  UrdfJoint joint;
+  joint.name = name + "_joint";
+  while (model.joint_index(joint.name) >= 0) joint.name += "_";
+  joint.type = UrdfJoint::Type::Fixed;
+  joint.parent = 0;
+  joint.child = static_cast<int>(model.links.size());
+  model.joints.push_back(joint);
+  model.links.push_back(link);  // last: its parent (the root) comes first, as the model requires
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -74,6 +74,23 @@ struct UrdfModel {
 // error; link or joint name on bad mass, inertia, geometry, limits or a non-finite number).
 UrdfModel load_urdf(const std::filesystem::path& file);
 
+// Robot-to-robot variation of a body's inertial properties, applied to a loaded model.
+struct BodyVariation {
+  // Every link's mass and inertia tensor together: a uniformly denser robot of the same shape,
+  // radii of gyration kept (a heavier body with the old tensor would be a different shape).
+  double mass_scale = 1;
+  double inertia_scale = 1;  // every link's tensor on top: mass spread wider (> 1) or tighter
+  double payload_mass = 0;   // kg, a point mass rigidly fixed to the root link
+  Eigen::Vector3d payload_position = Eigen::Vector3d::Zero();  // m, in the root link's frame
+  bool operator==(const BodyVariation&) const = default;
+};
+
+// Scales every link with an <inertial> and adds the payload as a fixed child link of the root
+// ("payload": a mass, no geometry), so the multibody merges it into the root body with the
+// parallel-axis theorem like any fixed link. Throws std::invalid_argument naming the field for a
+// scale that is not finite and > 0, or a payload mass < 0 or position not finite.
+void apply(UrdfModel& model, const BodyVariation& variation);
+
 // How a URDF becomes a multibody.
 struct MultiBodyOptions {
   Eigen::Isometry3d base_pose = Eigen::Isometry3d::Identity();  // root link frame in the world

@@ -82,6 +82,15 @@ World::~World() {
   if (bt_) dynamics_->removeCollisionObject(&bt_->floor);
 }
 
+std::int64_t World::steps_for(double seconds) const {
+  const double n = std::isfinite(seconds) ? std::round(seconds / params_.dt) : 0;
+  if (!(n >= 1 && n <= 1e9))
+    throw std::runtime_error("world: " + std::to_string(seconds) +
+                             " s is not between one physics step (" + std::to_string(params_.dt) +
+                             " s) and 1e9 of them");
+  return static_cast<std::int64_t>(n);
+}
+
 void World::step() {
   for (auto& [id, hook] : pre_) hook(steps_);
   // maxSubSteps = 0: exactly one step of dt, no accumulator in floating time.

@@ -41,6 +41,10 @@ class World {
   std::int64_t steps() const { return steps_; }  // physics steps taken so far
   double time() const { return static_cast<double>(steps_) * params_.dt; }  // s, steps x dt
   double dt() const { return params_.dt; }
+  // The whole number of steps nearest `seconds`: how every caller turns a period into steps, so
+  // a recorder splitting a period into frames and the backend stepping it agree to the step.
+  // Throws unless seconds is finite and between one step and 1e9 of them.
+  std::int64_t steps_for(double seconds) const;
   const WorldParams& params() const { return params_; }
 
   // Hooks get the step index: before a step, of the step about to run (0, 1, ...); after it, the

@@ -7,6 +7,7 @@
 #include <array>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -330,6 +331,260 @@ std::vector<std::filesystem::path> write_figures(const std::vector<RunLog>& runs
       }
     });
     written.push_back(errs);
+  }
+  return written;
+}
+
+}  // namespace tracklab::render
+
+namespace tracklab::render {
+namespace {
+
+// Viridis-like cmap1: dark blue (low) to yellow (high), readable in grey too.
+void set_sequential_cmap() {
+  PLFLT pos[] = {0.0, 0.5, 1.0};
+  PLFLT r[] = {0.267, 0.128, 0.993}, g[] = {0.005, 0.567, 0.906}, b[] = {0.329, 0.551, 0.144};
+  plscmap1n(256);
+  plscmap1l(1, 3, pos, r, g, b, nullptr);
+}
+
+constexpr PLINT kGrey = 15;  // cmap0 slot set to light grey for cells without a value
+
+// Cell edges around each centre: midpoints to its neighbours in ascending order, the outer
+// edges half a gap out (or +-0.5 for a single value).
+std::vector<std::pair<double, double>> cell_edges(const std::vector<double>& centres) {
+  std::vector<double> sorted = centres;
+  std::sort(sorted.begin(), sorted.end());
+  sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+  std::vector<std::pair<double, double>> out;
+  for (double c : centres) {
+    const std::size_t k = std::lower_bound(sorted.begin(), sorted.end(), c) - sorted.begin();
+    const double lo_gap =
+        k > 0 ? c - sorted[k - 1] : (k + 1 < sorted.size() ? sorted[k + 1] - c : 1);
+    const double hi_gap =
+        k + 1 < sorted.size() ? sorted[k + 1] - c : (k > 0 ? c - sorted[k - 1] : 1);
+    out.emplace_back(c - lo_gap / 2, c + hi_gap / 2);
+  }
+  return out;
+}
+
+// R type 7 quantile of ascending values.
+double quantile7(const std::vector<double>& x, double p) {
+  const double h = (x.size() - 1) * p;
+  const std::size_t i = static_cast<std::size_t>(std::floor(h));
+  if (i + 1 >= x.size()) return x.back();
+  return x[i] + (h - i) * (x[i + 1] - x[i]);
+}
+
+std::string short_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+}  // namespace
+
+std::vector<std::filesystem::path> write_heat_map(const HeatMap& map,
+                                                  const std::filesystem::path& stem,
+                                                  const PlotOptions& options) {
+  const std::size_t nx = map.x.size(), ny = map.y.size();
+  if (nx == 0 || ny == 0 || map.values.size() != nx * ny ||
+      (!map.failed.empty() && map.failed.size() != nx * ny))
+    throw std::runtime_error("heat map: " + std::to_string(map.values.size()) + " values for a " +
+                             std::to_string(nx) + " x " + std::to_string(ny) + " grid");
+  const auto ex = cell_edges(map.x), ey = cell_edges(map.y);
+  double x0 = ex.front().first, x1 = ex.front().second, y0 = ey.front().first,
+         y1 = ey.front().second;
+  for (const auto& [a, b] : ex) x0 = std::min(x0, a), x1 = std::max(x1, b);
+  for (const auto& [a, b] : ey) y0 = std::min(y0, a), y1 = std::max(y1, b);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (double v : map.values)
+    if (std::isfinite(v) && v > 0)
+      lo = std::min(lo, std::log10(v)), hi = std::max(hi, std::log10(v));
+  if (!(lo <= hi)) lo = -1, hi = 0;
+  if (hi - lo < 1e-9) lo -= 0.5, hi += 0.5;
+
+  std::vector<std::filesystem::path> written;
+  std::lock_guard lock(plplot_mutex);
+  for (const char* ext : {"png", "svg"}) {
+    const char* device = std::string(ext) == "png" ? "pngcairo" : "svg";
+    std::filesystem::path file = stem;
+    file += std::string(".") + ext;
+    figure(file, device, options, 1, [&] {
+      set_sequential_cmap();
+      plscol0(kGrey, 200, 200, 200);
+      pladv(0);
+      plvpor(0.1, 0.8, 0.12, 0.9);
+      plwind(x0, x1, y0, y1);
+      for (std::size_t iy = 0; iy < ny; ++iy)
+        for (std::size_t ix = 0; ix < nx; ++ix) {
+          const double v = map.values[iy * nx + ix];
+          PLFLT px[4] = {ex[ix].first, ex[ix].second, ex[ix].second, ex[ix].first};
+          PLFLT py[4] = {ey[iy].first, ey[iy].first, ey[iy].second, ey[iy].second};
+          const bool has = std::isfinite(v) && v > 0;
+          if (has) {
+            plcol1((std::log10(v) - lo) / (hi - lo));
+          } else {
+            plcol0(kGrey);
+          }
+          plfill(4, px, py);
+          const double cx = (ex[ix].first + ex[ix].second) / 2,
+                       cy = (ey[iy].first + ey[iy].second) / 2;
+          if (!map.failed.empty() && map.failed[iy * nx + ix]) {
+            plcol0(3);  // red cross: some run at this point failed
+            plwidth(2.0);
+            pljoin(px[0], py[0], px[2], py[2]);
+            pljoin(px[1], py[1], px[3], py[3]);
+            plwidth(1.0);
+          }
+          if (nx * ny <= 144) {
+            const bool dark = has && (std::log10(v) - lo) / (hi - lo) < 0.5;
+            plcol0(dark ? 0 : 1);
+            plschr(0, 0.7);
+            plptex(cx, cy, 1, 0, 0.5, has ? short_number(v).c_str() : "-");
+            plschr(0, 0.9);
+          }
+        }
+      plcol0(1);
+      plbox("bcnst", 0, 0, "bcnstv", 0, 0);
+      pllab(map.x_label.c_str(), map.y_label.c_str(), map.title.c_str());
+      // The colour bar: log10 of the value.
+      plvpor(0.85, 0.88, 0.12, 0.9);
+      plwind(0, 1, lo, hi);
+      for (int k = 0; k < 100; ++k) {
+        const double a = lo + (hi - lo) * k / 100.0, b = lo + (hi - lo) * (k + 1) / 100.0;
+        PLFLT px[4] = {0, 1, 1, 0}, py[4] = {a, a, b, b};
+        plcol1((k + 0.5) / 100.0);
+        plfill(4, px, py);
+      }
+      plcol0(1);
+      plbox("bc", 0, 0, "bcmstv", 0, 0);
+      plmtex("r", 5.0, 0.5, 0.5, ("log#d10#u " + map.value_label).c_str());
+    });
+    written.push_back(file);
+  }
+  return written;
+}
+
+std::vector<std::filesystem::path> write_distributions(const std::vector<DistributionPanel>& panels,
+                                                       const std::filesystem::path& stem,
+                                                       const PlotOptions& options) {
+  if (panels.empty()) throw std::runtime_error("distribution: no panels to draw");
+  std::vector<std::filesystem::path> written;
+  std::lock_guard lock(plplot_mutex);
+  for (const char* ext : {"png", "svg"}) {
+    const char* device = std::string(ext) == "png" ? "pngcairo" : "svg";
+    std::filesystem::path file = stem;
+    file += std::string(".") + ext;
+    PlotOptions o = options;
+    o.height = std::max(o.height, 300 * int(panels.size()));
+    figure(file, device, o, int(panels.size()), [&] {
+      for (const DistributionPanel& panel : panels) {
+        const std::size_t n = panel.groups.size();
+        std::vector<std::vector<double>> sorted(n);
+        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+        bool positive = true;
+        for (std::size_t g = 0; g < n; ++g) {
+          for (double v : panel.groups[g].values)
+            if (std::isfinite(v)) sorted[g].push_back(v);
+          std::sort(sorted[g].begin(), sorted[g].end());
+          for (double v : sorted[g]) lo = std::min(lo, v), hi = std::max(hi, v), positive &= v > 0;
+        }
+        // Values spread over decades (a controller 10x worse) read better on a log axis.
+        const bool log_axis = positive && lo <= hi && hi > 30 * lo;
+        auto tr = [&](double v) { return log_axis ? std::log10(v) : v; };
+        double y0 = lo <= hi ? tr(lo) : 0, y1 = lo <= hi ? tr(hi) : 1;
+        const double pad = std::max(0.08 * (y1 - y0), 1e-12 + 1e-3 * std::abs(y1));
+        y0 -= pad, y1 += pad;
+        pladv(0);
+        plvsta();
+        plwind(0.5, double(n) + 0.5, y0, y1);
+        plcol0(1);
+        plbox("bc", 0, 0, log_axis ? "bcgnstvl" : "bcgnstv", 0, 0);
+        pllab("", panel.y_label.c_str(), panel.title.c_str());
+        for (std::size_t g = 0; g < n; ++g) {
+          const double c = double(g) + 1;
+          const std::string label =
+              panel.groups[g].label + " (n=" + std::to_string(sorted[g].size()) + ")";
+          plcol0(1);
+          plmtex("b", 1.5, (double(g) + 0.5) / double(n), 0.5, label.c_str());
+          const auto& x = sorted[g];
+          if (x.empty()) continue;
+          const double p5 = tr(quantile7(x, 0.05)), q1 = tr(quantile7(x, 0.25)),
+                       med = tr(quantile7(x, 0.5)), q3 = tr(quantile7(x, 0.75)),
+                       p95 = tr(quantile7(x, 0.95));
+          const double w = 0.3;
+          PLFLT bx[5] = {c - w, c + w, c + w, c - w, c - w}, by[5] = {q1, q1, q3, q3, q1};
+          plcol0(run_color(g));
+          plfill(4, bx, by);
+          plcol0(1);
+          plline(5, bx, by);
+          plwidth(3.0);
+          pljoin(c - w, med, c + w, med);
+          plwidth(1.0);
+          pljoin(c, q3, c, p95);
+          pljoin(c, q1, c, p5);
+          pljoin(c - w / 2, p95, c + w / 2, p95);
+          pljoin(c - w / 2, p5, c + w / 2, p5);
+          std::vector<PLFLT> ox, oy;
+          for (double v : x)
+            if (tr(v) < p5 || tr(v) > p95) ox.push_back(c), oy.push_back(tr(v));
+          if (!ox.empty()) plpoin(PLINT(ox.size()), ox.data(), oy.data(), 4);
+        }
+      }
+    });
+    written.push_back(file);
+  }
+  return written;
+}
+
+std::vector<std::filesystem::path> write_line_plot(const LinePlot& plot,
+                                                   const std::filesystem::path& stem,
+                                                   const PlotOptions& options) {
+  // The drawn coordinates: log10 of y on a log axis, pairs that cannot be drawn as NaN.
+  std::vector<std::vector<double>> ys(plot.curves.size());
+  double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
+  for (std::size_t c = 0; c < plot.curves.size(); ++c) {
+    const PlotCurve& curve = plot.curves[c];
+    for (std::size_t i = 0; i < std::min(curve.x.size(), curve.y.size()); ++i) {
+      double y = curve.y[i];
+      y = plot.log_y ? (y > 0 ? std::log10(y) : kNaN) : y;
+      ys[c].push_back(y);
+      if (std::isfinite(curve.x[i]) && std::isfinite(y)) {
+        x0 = std::min(x0, curve.x[i]), x1 = std::max(x1, curve.x[i]);
+        y0 = std::min(y0, y), y1 = std::max(y1, y);
+      }
+    }
+  }
+  if (!(x0 <= x1)) throw std::runtime_error("line plot: no point to draw");
+  const double px = std::max(0.03 * (x1 - x0), 0.5), py = std::max(0.05 * (y1 - y0), 1e-3);
+  std::vector<std::filesystem::path> written;
+  std::lock_guard lock(plplot_mutex);
+  for (const char* ext : {"png", "svg"}) {
+    const char* device = std::string(ext) == "png" ? "pngcairo" : "svg";
+    const auto file = std::filesystem::path(stem.string() + "." + ext);
+    figure(file, device, options, 1, [&] {
+      plcol0(1);
+      plenv(x0 - px, x1 + px, y0 - py, y1 + py, 0, plot.log_y ? 22 : 2);  // +2: a grid
+      pllab(plot.xlabel.c_str(), plot.ylabel.c_str(), plot.title.c_str());
+      std::vector<Series> legend_entries;
+      for (std::size_t c = 0; c < plot.curves.size(); ++c) {
+        const PlotCurve& curve = plot.curves[c];
+        if (curve.points) {
+          std::vector<PLFLT> px_, py_;
+          for (std::size_t i = 0; i < ys[c].size(); ++i)
+            if (std::isfinite(curve.x[i]) && std::isfinite(ys[c][i]))
+              px_.push_back(curve.x[i]), py_.push_back(ys[c][i]);
+          plcol0(run_color(c));
+          if (!px_.empty()) plpoin(PLINT(px_.size()), px_.data(), py_.data(), 4);
+        } else {
+          plot_line(curve.x, ys[c], run_color(c), 1);
+        }
+        legend_entries.push_back({&curve.x, {}, run_color(c), curve.points ? 3 : 1, curve.label});
+      }
+      legend(legend_entries);
+    });
+    written.push_back(file);
   }
   return written;
 }

@@ -34,4 +34,56 @@ std::vector<std::filesystem::path> write_figures(const std::vector<RunLog>& runs
                                                  const std::filesystem::path& out_dir,
                                                  const PlotOptions& options = {});
 
+// A metric over a 2-D grid: one cell per (x, y) pair, the colour on a log scale.
+struct HeatMap {
+  std::string title, x_label, y_label, value_label;
+  std::vector<double> x, y;    // cell centres, ascending or not: cells are drawn in order
+  std::vector<double> values;  // values[iy * x.size() + ix]; NaN: no value (drawn grey)
+  std::vector<bool> failed;    // same layout: a cell with a failed run gets a cross
+};
+
+// Writes <stem>.png and <stem>.svg. Returns the files; throws std::runtime_error on a size
+// mismatch or an unwritable folder.
+std::vector<std::filesystem::path> write_heat_map(const HeatMap& map,
+                                                  const std::filesystem::path& stem,
+                                                  const PlotOptions& options = {});
+
+// One group of values (a controller's runs) of a distribution panel.
+struct Distribution {
+  std::string label;
+  std::vector<double> values;  // non-finite values are left out
+};
+
+// One metric: a box per group (box from the 25th to the 75th percentile, median line,
+// whiskers from the 5th to the 95th, each value beyond them a point).
+struct DistributionPanel {
+  std::string title, y_label;
+  std::vector<Distribution> groups;
+};
+
+// Writes <stem>.png and <stem>.svg, one panel per entry stacked. Returns the files.
+std::vector<std::filesystem::path> write_distributions(const std::vector<DistributionPanel>& panels,
+                                                       const std::filesystem::path& stem,
+                                                       const PlotOptions& options = {});
+
+// One curve of a line plot: (x, y) pairs, a line through them or, with `points`, a marker each.
+struct PlotCurve {
+  std::string label;
+  std::vector<double> x, y;  // non-finite pairs are left out (and split a line)
+  bool points = false;
+};
+
+// Curves against one x axis, e.g. a tuner's objective per evaluation.
+struct LinePlot {
+  std::string title, xlabel, ylabel;
+  std::vector<PlotCurve> curves;
+  bool log_y = false;  // logarithmic y axis; values <= 0 are then left out
+};
+
+// Writes <stem>.png and <stem>.svg. Returns the files; throws std::runtime_error when no curve
+// has a point or the folder cannot be written.
+std::vector<std::filesystem::path> write_line_plot(const LinePlot& plot,
+                                                   const std::filesystem::path& stem,
+                                                   const PlotOptions& options = {});
+
 }  // namespace tracklab::render

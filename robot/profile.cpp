@@ -1,5 +1,7 @@
 #include "robot/profile.hpp"
 
+#include "core/format.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -16,6 +18,21 @@ namespace tracklab {
 namespace {
 
 enum class Range { any, positive, non_negative, unit_interval };
+
+// What a value outside `range` should have been ("a positive number"), or nullptr if inside.
+const char* range_violation(double v, Range range) {
+  switch (range) {
+    case Range::any:
+      return nullptr;
+    case Range::positive:
+      return v > 0 ? nullptr : "a positive number";
+    case Range::non_negative:
+      return v >= 0 ? nullptr : "a non-negative number";
+    case Range::unit_interval:
+      return v > 0 && v <= 1 ? nullptr : "a number in (0, 1]";
+  }
+  return nullptr;
+}
 
 // Reads one YAML map, remembering which keys were consumed so the rest can be reported as
 // unknown; every error carries the file, the line and the dotted key path.
@@ -45,20 +62,7 @@ class MapReader {
       fail(n, where, std::string("expected a number (") + unit + "), got '" + n.Scalar() + "'");
     }
     if (!std::isfinite(v)) fail(n, where, "expected a finite number, got '" + n.Scalar() + "'");
-    const char* want = nullptr;
-    switch (range) {
-      case Range::any:
-        break;
-      case Range::positive:
-        if (!(v > 0)) want = "a positive number";
-        break;
-      case Range::non_negative:
-        if (!(v >= 0)) want = "a non-negative number";
-        break;
-      case Range::unit_interval:
-        if (!(v > 0 && v <= 1)) want = "a number in (0, 1]";
-        break;
-    }
+    const char* want = range_violation(v, range);
     if (want)
       fail(n, where, std::string("expected ") + want + " (" + unit + "), got " + n.Scalar());
     return v;
@@ -98,57 +102,81 @@ class MapReader {
   std::set<std::string> used_;
 };
 
-RobotProfile::Fopdt read_model(MapReader m) {
-  RobotProfile::Fopdt f;
-  f.k = m.number("k", Range::positive, "1, speed per commanded speed");
-  f.tau = m.number("tau", Range::positive, "s");
-  f.t0 = m.number("t0", Range::non_negative, "s");
-  m.finish();
-  return f;
+// Every numeric key of a profile: its section, name, range and unit, and where it lives. The one
+// list both load_profile and set_profile_number read, so an override is checked as a file is.
+struct NumberKey {
+  const char* section;  // "motor", "firmware", "models.linear", "models.angular"
+  const char* key;
+  Range range;
+  const char* unit;
+  double& (*ref)(RobotProfile&);
+};
+
+#define TRACKLAB_KEY(section, member, key, range, unit)                            \
+  NumberKey {                                                                      \
+    section, key, range, unit, [](RobotProfile& p) -> double& { return p.member; } \
+  }
+
+const std::vector<NumberKey>& number_keys() {
+  static const std::vector<NumberKey> keys = {
+      TRACKLAB_KEY("motor", motor.battery_voltage, "battery_voltage", Range::positive, "V"),
+      TRACKLAB_KEY("motor", motor.resistance, "resistance", Range::positive, "ohm"),
+      TRACKLAB_KEY("motor", motor.torque_constant, "torque_constant", Range::positive, "N m/A"),
+      TRACKLAB_KEY("motor", motor.gear_ratio, "gear_ratio", Range::positive,
+                   "motor turns per wheel turn"),
+      TRACKLAB_KEY("motor", motor.gear_efficiency, "gear_efficiency", Range::unit_interval,
+                   "fraction"),
+      TRACKLAB_KEY("motor", motor.current_limit, "current_limit", Range::positive, "A"),
+      TRACKLAB_KEY("motor", motor.rotor_inertia, "rotor_inertia", Range::non_negative, "kg m^2"),
+      TRACKLAB_KEY("motor", motor.viscous_friction, "viscous_friction", Range::non_negative,
+                   "N m s/rad"),
+      TRACKLAB_KEY("firmware", firmware.wheel_radius_left, "wheel_radius_left", Range::positive,
+                   "m"),
+      TRACKLAB_KEY("firmware", firmware.wheel_radius_right, "wheel_radius_right", Range::positive,
+                   "m"),
+      TRACKLAB_KEY("firmware", firmware.wheel_separation, "wheel_separation", Range::positive, "m"),
+      TRACKLAB_KEY("firmware", firmware.encoder_ticks_per_rev, "encoder_ticks_per_rev",
+                   Range::positive, "ticks/rev"),
+      TRACKLAB_KEY("firmware", firmware.servo_rate, "servo_rate", Range::positive, "Hz"),
+      TRACKLAB_KEY("firmware", firmware.kp, "kp", Range::non_negative, "duty per m/s"),
+      TRACKLAB_KEY("firmware", firmware.ki, "ki", Range::non_negative, "duty per m"),
+      TRACKLAB_KEY("firmware", firmware.kd, "kd", Range::non_negative, "duty per m/s^2"),
+      TRACKLAB_KEY("firmware", firmware.max_duty, "max_duty", Range::unit_interval,
+                   "fraction of full PWM"),
+      TRACKLAB_KEY("firmware", firmware.trans_accel, "trans_accel", Range::positive, "m/s^2"),
+      TRACKLAB_KEY("firmware", firmware.trans_decel, "trans_decel", Range::positive, "m/s^2"),
+      TRACKLAB_KEY("firmware", firmware.rot_accel, "rot_accel", Range::positive, "rad/s^2"),
+      TRACKLAB_KEY("firmware", firmware.rot_decel, "rot_decel", Range::positive, "rad/s^2"),
+      TRACKLAB_KEY("firmware", firmware.trans_vel_max, "trans_vel_max", Range::positive, "m/s"),
+      TRACKLAB_KEY("firmware", firmware.rot_vel_max, "rot_vel_max", Range::positive, "rad/s"),
+      TRACKLAB_KEY("firmware", firmware.trans_vel_top, "trans_vel_top", Range::positive, "m/s"),
+      TRACKLAB_KEY("firmware", firmware.rot_vel_top, "rot_vel_top", Range::positive, "rad/s"),
+      TRACKLAB_KEY("firmware", firmware.trans_latency, "trans_latency", Range::non_negative, "s"),
+      TRACKLAB_KEY("firmware", firmware.rot_latency, "rot_latency", Range::non_negative, "s"),
+      TRACKLAB_KEY("firmware", firmware.report_period, "report_period", Range::positive, "s"),
+      TRACKLAB_KEY("firmware", firmware.watchdog_timeout, "watchdog_timeout", Range::positive, "s"),
+      TRACKLAB_KEY("firmware", firmware.stall_duty, "stall_duty", Range::unit_interval,
+                   "fraction of full PWM"),
+      TRACKLAB_KEY("firmware", firmware.stall_time, "stall_time", Range::positive, "s"),
+      TRACKLAB_KEY("firmware", firmware.stall_speed, "stall_speed", Range::positive, "m/s"),
+      TRACKLAB_KEY("models.linear", linear.k, "k", Range::positive, "1, speed per commanded speed"),
+      TRACKLAB_KEY("models.linear", linear.tau, "tau", Range::positive, "s"),
+      TRACKLAB_KEY("models.linear", linear.t0, "t0", Range::non_negative, "s"),
+      TRACKLAB_KEY("models.angular", angular.k, "k", Range::positive,
+                   "1, speed per commanded speed"),
+      TRACKLAB_KEY("models.angular", angular.tau, "tau", Range::positive, "s"),
+      TRACKLAB_KEY("models.angular", angular.t0, "t0", Range::non_negative, "s"),
+  };
+  return keys;
 }
 
-MotorParams read_motor(MapReader m) {
-  MotorParams p;
-  p.battery_voltage = m.number("battery_voltage", Range::positive, "V");
-  p.resistance = m.number("resistance", Range::positive, "ohm");
-  p.torque_constant = m.number("torque_constant", Range::positive, "N m/A");
-  p.gear_ratio = m.number("gear_ratio", Range::positive, "motor turns per wheel turn");
-  p.gear_efficiency = m.number("gear_efficiency", Range::unit_interval, "fraction");
-  p.current_limit = m.number("current_limit", Range::positive, "A");
-  p.rotor_inertia = m.number("rotor_inertia", Range::non_negative, "kg m^2");
-  p.viscous_friction = m.number("viscous_friction", Range::non_negative, "N m s/rad");
-  m.finish();
-  return p;
-}
+#undef TRACKLAB_KEY
 
-FirmwareParams read_firmware(MapReader m) {
-  FirmwareParams p;
-  p.wheel_radius_left = m.number("wheel_radius_left", Range::positive, "m");
-  p.wheel_radius_right = m.number("wheel_radius_right", Range::positive, "m");
-  p.wheel_separation = m.number("wheel_separation", Range::positive, "m");
-  p.encoder_ticks_per_rev = m.number("encoder_ticks_per_rev", Range::positive, "ticks/rev");
-  p.servo_rate = m.number("servo_rate", Range::positive, "Hz");
-  p.kp = m.number("kp", Range::non_negative, "duty per m/s");
-  p.ki = m.number("ki", Range::non_negative, "duty per m");
-  p.kd = m.number("kd", Range::non_negative, "duty per m/s^2");
-  p.max_duty = m.number("max_duty", Range::unit_interval, "fraction of full PWM");
-  p.trans_accel = m.number("trans_accel", Range::positive, "m/s^2");
-  p.trans_decel = m.number("trans_decel", Range::positive, "m/s^2");
-  p.rot_accel = m.number("rot_accel", Range::positive, "rad/s^2");
-  p.rot_decel = m.number("rot_decel", Range::positive, "rad/s^2");
-  p.trans_vel_max = m.number("trans_vel_max", Range::positive, "m/s");
-  p.rot_vel_max = m.number("rot_vel_max", Range::positive, "rad/s");
-  p.trans_vel_top = m.number("trans_vel_top", Range::positive, "m/s");
-  p.rot_vel_top = m.number("rot_vel_top", Range::positive, "rad/s");
-  p.trans_latency = m.number("trans_latency", Range::non_negative, "s");
-  p.rot_latency = m.number("rot_latency", Range::non_negative, "s");
-  p.report_period = m.number("report_period", Range::positive, "s");
-  p.watchdog_timeout = m.number("watchdog_timeout", Range::positive, "s");
-  p.stall_duty = m.number("stall_duty", Range::unit_interval, "fraction of full PWM");
-  p.stall_time = m.number("stall_time", Range::positive, "s");
-  p.stall_speed = m.number("stall_speed", Range::positive, "m/s");
+// Reads every numeric key of one section from its map, then refuses any key left over.
+void read_section(MapReader m, const std::string& section, RobotProfile& p) {
+  for (const NumberKey& k : number_keys())
+    if (section == k.section) k.ref(p) = m.number(k.key, k.range, k.unit);
   m.finish();
-  return p;
 }
 
 }  // namespace
@@ -197,6 +225,38 @@ void validate(const FirmwareParams& p, const std::string& where) {
     bad("firmware.report_period: expected a whole number of servo periods (1/servo_rate)");
 }
 
+std::vector<std::string> profile_number_keys() {
+  std::vector<std::string> out;
+  for (const NumberKey& k : number_keys()) out.push_back(std::string(k.section) + "." + k.key);
+  return out;
+}
+
+void set_profile_number(RobotProfile& p, const std::string& path, double value) {
+  auto bad = [&](const std::string& what) { throw std::invalid_argument(path + ": " + what); };
+  const std::size_t dot = path.rfind('.');
+  const std::string section = dot == std::string::npos ? "" : path.substr(0, dot);
+  const std::string key = dot == std::string::npos ? path : path.substr(dot + 1);
+  std::string section_keys, sections;
+  for (const NumberKey& k : number_keys()) {
+    if (section == k.section && key == k.key) {
+      if (!std::isfinite(value)) bad("expected a finite number (" + std::string(k.unit) + ")");
+      if (const char* want = range_violation(value, k.range))
+        bad(std::string("expected ") + want + " (" + k.unit + "), got " + format_number(value));
+      k.ref(p) = value;
+      if (&k.ref(p) == &p.motor.battery_voltage) p.firmware.battery_voltage = value;
+      return;
+    }
+    if (section == k.section)
+      section_keys += (section_keys.empty() ? "" : ", ") + std::string(k.key);
+    if (sections.find(k.section) == std::string::npos)
+      sections += (sections.empty() ? "" : ", ") + std::string(k.section);
+  }
+  if (!section_keys.empty())
+    bad("unknown key of the robot profile's " + section + " (expected one of " + section_keys +
+        ")");
+  bad("unknown key of the robot profile (expected SECTION.KEY, SECTION one of " + sections + ")");
+}
+
 RobotProfile load_profile(const std::filesystem::path& file) {
   const std::string name = file.string();
   std::ifstream in(file);
@@ -219,12 +279,12 @@ RobotProfile load_profile(const std::filesystem::path& file) {
   p.urdf = file.parent_path() / top.string("urdf");
   p.left_wheel_joint = top.string("left_wheel_joint");
   p.right_wheel_joint = top.string("right_wheel_joint");
-  p.motor = read_motor(top.map("motor"));
-  p.firmware = read_firmware(top.map("firmware"));
+  read_section(top.map("motor"), "motor", p);
+  read_section(top.map("firmware"), "firmware", p);
   p.firmware.battery_voltage = p.motor.battery_voltage;
   MapReader models = top.map("models");
-  p.linear = read_model(models.map("linear"));
-  p.angular = read_model(models.map("angular"));
+  read_section(models.map("linear"), "models.linear", p);
+  read_section(models.map("angular"), "models.angular", p);
   models.finish();
   top.finish();
   if (p.left_wheel_joint == p.right_wheel_joint)

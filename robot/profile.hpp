@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace tracklab {
 
@@ -68,5 +69,15 @@ RobotProfile load_profile(const std::filesystem::path& file);
 
 // Checks ranges and consistency of firmware parameters built in code; throws "WHERE: KEY: ...".
 void validate(const FirmwareParams& params, const std::string& where);
+
+// The dotted path of every numeric key a profile file holds, in file order: "motor.<key>",
+// "firmware.<key>", "models.linear.<key>", "models.angular.<key>".
+std::vector<std::string> profile_number_keys();
+
+// Sets one numeric key of a loaded profile with the range check load_profile applies to the file
+// (motor.battery_voltage also sets the voltage the firmware reports). Cross-key consistency is
+// left to validate() once every override is in. Throws std::invalid_argument "PATH: what": an
+// unknown path lists the keys of its section (or the sections), a bad value the expected range.
+void set_profile_number(RobotProfile& profile, const std::string& path, double value);
 
 }  // namespace tracklab

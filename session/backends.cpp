@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "hardware/arcos/arcos_backend.hpp"
 #include "physics/sim_backend.hpp"
@@ -14,11 +16,25 @@ std::unique_ptr<Backend> make_backend(const Scenario& s, const Pose2& start_pose
   if (s.backend == "sim") {
     if (!options.serial.empty() || !options.connect.empty() || options.dry_run)
       throw std::runtime_error("--serial, --connect and --dry-run are for --backend arcos");
-    RobotProfile profile = load_profile(s.robot.profile);
-    profile.urdf = s.robot.urdf;  // the scenario may swap the body and keep the drive train
-    return make_sim_backend(profile, s.world.floor_friction, start_pose);
+    SimOptions sim;
+    sim.world.floor.friction = s.world.floor_friction;
+    sim.robot.start = start_pose;
+    sim.robot.body.mass_scale = s.robot.mass_scale;
+    sim.robot.body.inertia_scale = s.robot.inertia_scale;
+    sim.robot.body.payload_mass = s.robot.payload.mass;
+    sim.robot.body.payload_position = {s.robot.payload.x, s.robot.payload.y, s.robot.payload.z};
+    sim.robot.wheel_radius_scale = s.robot.wheel_radius_scale;
+    return std::make_unique<SimBackend>(load_robot_profile(s), sim);
   }
   if (s.backend == "arcos") {
+    // A real robot is what it is: a scenario that changes it cannot be run on one.
+    if (const std::vector<std::string> keys = robot_variation_keys(s); !keys.empty()) {
+      std::string list;
+      for (const std::string& k : keys) list += (list.empty() ? "" : ", ") + k;
+      throw std::runtime_error(s.origin(keys.front()) + ": " + list +
+                               ": the arcos backend drives a real robot, which cannot be varied; "
+                               "remove the robot variation keys or use --backend sim");
+    }
     arcos::ArcosOptions arcos;
     if (!options.connect.empty()) arcos.connect = options.connect;
     arcos.serial = options.serial;

@@ -82,7 +82,9 @@ void write_tables(const Comparison& c, const fs::path& out_dir) {
 Comparison run_comparison(const std::string& title, const Scenario& base,
                           const std::vector<std::string>& controllers,
                           const std::optional<fs::path>& models, const fs::path& out_dir,
-                          const RecordingOptions& recording_options, const RunControl& control) {
+                          const RecordingOptions& recording_options, const RunControl& control,
+                          const ControllerFactory& factory,
+                          const std::map<std::string, ControllerParams>& own_params) {
   Comparison c;
   c.title = title;
   std::vector<PreparedRun> prepared;
@@ -98,8 +100,10 @@ Comparison run_comparison(const std::string& title, const Scenario& base,
   for (const std::string& name : controllers) {
     Scenario s = base;
     s.controller.name = name;
+    if (const auto own = own_params.find(name); own != own_params.end())
+      for (const auto& [k, v] : own->second) s.controller.params[k] = v;
     // A --set controller.k_x=... goes to every plugin that declares k_x.
-    prepared.push_back(prepare_run(s, models, {}, true));
+    prepared.push_back(prepare_run(s, models, {}, true, factory));
     for (const auto& p : prepared.back().controller->params())
       if (declared.count(p.name)) declared[p.name] = true;
     // A controller given by path gets its folder by file stem.

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -27,11 +28,14 @@ struct Comparison {
 
 // Runs `base` with controller.name set to each of `controllers` into out_dir/<controller>/,
 // writes out_dir/{ise.csv,ise.json}. With recording.video set, all robots race in one video.
+// `factory` makes each controller by name, as for prepare_run(). own_params[name] (--params
+// FILE) are set on that controller only, over base's.
 Comparison run_comparison(const std::string& title, const Scenario& base,
                           const std::vector<std::string>& controllers,
                           const std::optional<std::filesystem::path>& models,
                           const std::filesystem::path& out_dir, const RecordingOptions& recording,
-                          const RunControl& control = {});
+                          const RunControl& control = {}, const ControllerFactory& factory = {},
+                          const std::map<std::string, ControllerParams>& own_params = {});
 
 // ISE against the pose the controller saw (odometry, as the paper measured) or ground truth.
 const ErrorComponents& ise_of(const Metrics& m, bool truth);

@@ -242,7 +242,7 @@ void Recording::advance(double period) {
   // the physics step nearest their time.
   const double dt = m.sims.front()->world().dt();
   const std::int64_t start = m.sims.front()->world().steps() - m.origin;
-  const std::int64_t end = start + std::llround(period / dt);
+  const std::int64_t end = start + m.sims.front()->world().steps_for(period);
   std::int64_t at = start;
   const double frame = 1.0 / std::max(1, m.options.fps);
   std::int64_t k = static_cast<std::int64_t>(std::floor(start * dt / frame)) + 1;

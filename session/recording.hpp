@@ -25,7 +25,8 @@ struct RecordingOptions {
 
 class Recording {
  public:
-  // Validates every option and opens the video; throws before any run starts.
+  // Validates every option and opens the video; throws before any run starts. The runs must
+  // outlive the recording.
   Recording(const RecordingOptions& options, std::vector<PreparedRun*> runs);
   ~Recording();
   Recording(const Recording&) = delete;

@@ -48,7 +48,7 @@ void fill_models(Scenario& s, const Controller& controller,
     read("linear", lin);
     read("angular", ang);
   } else {
-    const RobotProfile profile = load_profile(s.robot.profile);
+    const RobotProfile profile = load_robot_profile(s);  // with robot.models.* overrides
     lin = profile.linear, ang = profile.angular;
   }
   const std::pair<const char*, double> values[] = {{"k_v", lin.k},     {"tau_v", lin.tau},
@@ -70,12 +70,14 @@ std::string set_number(const std::string& key, double value) {
 }
 
 PreparedRun prepare_run(const Scenario& scenario, const std::optional<fs::path>& models,
-                        const BackendOptions& backend_options, bool drop_undeclared) {
+                        const BackendOptions& backend_options, bool drop_undeclared,
+                        const ControllerFactory& factory) {
   PreparedRun run;
   run.scenario = scenario;
   Scenario& s = run.scenario;
   run.reference = make_trajectory(s.trajectory.name, s.trajectory.params);
-  run.controller = std::make_unique<Controller>(Controller::load(s.controller.name));
+  run.controller = std::make_unique<Controller>(factory ? factory(s.controller.name)
+                                                        : Controller::load(s.controller.name));
   if (drop_undeclared)
     std::erase_if(s.controller.params, [&](const auto& kv) {
       for (const auto& p : run.controller->params())

@@ -48,13 +48,19 @@ struct PreparedRun {
   RunConfig config;
 };
 
-// Loads the plugin, fills the FOPDT model parameters from `models` (a `tracklab identify` YAML)
-// or else the robot profile, configures the controller and builds the backend.
+// Makes the controller a scenario names; empty: Controller::load(name). Lets a caller supply a
+// controller that is not a plugin file (the Python module's controllers).
+using ControllerFactory = std::function<Controller(const std::string& name)>;
+
+// Loads the plugin (through `factory` when given), fills the FOPDT model parameters from
+// `models` (a `tracklab identify` YAML) or else the robot profile, configures the controller and
+// builds the backend.
 // With drop_undeclared, controller.<param> keys this plugin does not declare are left out (a
 // comparison applies one scenario to plugins with different parameters).
 PreparedRun prepare_run(const Scenario& scenario,
                         const std::optional<std::filesystem::path>& models,
-                        const BackendOptions& backend_options = {}, bool drop_undeclared = false);
+                        const BackendOptions& backend_options = {}, bool drop_undeclared = false,
+                        const ControllerFactory& factory = {});
 
 struct RunOutcome {
   RunStatus status = RunStatus::running;

@@ -235,10 +235,16 @@ void RunsTable::append(const std::vector<std::string>& fields) {
   if (completed_.count(index))
     throw std::invalid_argument(path_.string() + ": run " + fields[0] + " already has a row");
   int err = 0;
-  if (!write_all(fd_, line, err) || ::fdatasync(fd_) != 0) {
+  // No fdatasync per row: once write() returns the row is the kernel's, so a killed process
+  // (Ctrl-C, SIGKILL, an OOM kill) loses nothing; only a machine crash can tear the last row,
+  // which a resume cuts off. A sync per row cost ~50 ms on an overlay filesystem, a third of a
+  // 10-s run.
+  if (!write_all(fd_, line, err)) {
     if (err == 0) err = errno;
     // Leave whole rows only, so later appends (or a resume) do not start inside this one.
-    if (::ftruncate(fd_, static_cast<off_t>(size_)) == 0) ::fdatasync(fd_);
+    if (::ftruncate(fd_, static_cast<off_t>(size_)) != 0) {
+      // The write's error is the one to report; a resume cuts a torn row off in any case.
+    }
     fail_errno(path_, "cannot append a row", err);
   }
   size_ += line.size();

@@ -1,9 +1,9 @@
 // runs.csv of a sweep, kept so that no interruption loses a finished run or leaves half a row.
 //
 // During the sweep rows go, in the order runs finish, to runs.csv.partial: its header is fixed
-// when it is created, and each row is one write() of the whole line followed by fdatasync, so a
-// kill leaves whole rows and at most one torn last row. Resuming reopens it, cuts the torn row off
-// and appends. At the end write_sorted() rewrites it as runs.csv sorted by index (the first
+// when it is created, and each row is one write() of the whole line, so a killed process leaves
+// whole rows (a machine crash at most one torn last row). Resuming reopens it, cuts the torn row
+// off and appends. At the end write_sorted() rewrites it as runs.csv sorted by index (the first
 // column), byte-identical whatever order the rows arrived in. Fields are quoted per RFC 4180
 // (lines end in "\n", not "\r\n", like every CSV tracklab writes).
 #pragma once

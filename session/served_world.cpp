@@ -37,7 +37,11 @@ arcos::RobotCaps caps_of(const FirmwareParams& f) {
 class BulletRobot : public arcos::ServedRobot {
  public:
   BulletRobot(World& world, const RobotProfile& p, const Pose2& start)
-      : world_(world), robot_(world, p, SimRobotOptions{start, 1.0, 0.0, {}}) {}
+      : world_(world), robot_(world, p, [&] {
+          SimRobotOptions o;  // defaults: tyre friction 1, no rolling friction, the URDF's body
+          o.start = start;
+          return o;
+        }()) {}
   arcos::RobotCaps caps() const override { return caps_of(robot_.firmware().params()); }
   void command(const Twist2& cmd) override { robot_.firmware().command(world_.time(), cmd); }
   void keepalive() override { robot_.firmware().keepalive(world_.time()); }

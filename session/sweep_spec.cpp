@@ -277,9 +277,12 @@ std::uint64_t hash_key(std::string_view key) {
   return h;
 }
 
-// Nested rather than g * samples + s, so growing `samples` keeps the draws already made.
-std::uint64_t point_seed(std::uint64_t sweep_seed, std::size_t grid_point, std::size_t sample) {
-  return derive(derive(sweep_seed, grid_point), sample);
+// The sample alone, not the grid point nor the controller: every grid point and every controller
+// meets the same random robots (common random numbers), so gain and controller comparisons are
+// paired, not blurred by different draws. Counter-based, so growing `samples` keeps the draws
+// already made.
+std::uint64_t sample_seed(std::uint64_t sweep_seed, std::size_t sample) {
+  return derive(sweep_seed, sample);
 }
 
 // [0, 1) with 53 random bits. std::uniform_real_distribution and std::normal_distribution are
@@ -659,7 +662,7 @@ std::vector<SweepPoint> expand(const SweepSpec& spec) {
         p.controller = controller;
         p.grid_point = g;
         p.sample = s;
-        p.seed = point_seed(spec.seed, g, s);
+        p.seed = sample_seed(spec.seed, s);
         // Mixed radix with the last axis fastest, so the first axis varies slowest.
         std::vector<std::size_t> digit(spec.grid.size());
         std::size_t rest = g;

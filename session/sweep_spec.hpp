@@ -56,7 +56,7 @@ struct SweepPoint {
   std::size_t grid_point = 0;  // which grid combination, 0-based, first axis slowest
   std::size_t sample = 0;      // 0 .. samples-1
   std::vector<std::pair<std::string, std::string>> values;  // grid then random keys, spec order
-  std::uint64_t seed = 0;  // from (sweep seed, grid_point, sample) only, never the controller
+  std::uint64_t seed = 0;  // from (sweep seed, sample) only: not the grid point, not the controller
 };
 
 // "KEY=LO:HI:N" (N evenly spaced values LO + k (HI - LO) / (N - 1); N = 1 gives LO; a value
@@ -87,8 +87,9 @@ std::string to_yaml(const SweepSpec& spec);
 std::size_t run_count(const SweepSpec& spec);
 
 // Every run in order: each controller, then each grid point, then each sample. Draws use only
-// (seed, grid point, sample, key), so any subset run in any order gives the same values, and
-// every controller meets the same random robots.
+// (seed, sample, key), so any subset run in any order gives the same values, and every grid
+// point and every controller meets the same random robots (common random numbers: gain and
+// controller comparisons are paired).
 std::vector<SweepPoint> expand(const SweepSpec& spec);
 
 // The `--set` overrides for one run, for load_scenario: spec.set, controller.name, the values.

@@ -1,4 +1,5 @@
 // tracklab compare: the same scenario once per controller, and the ISE table.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -22,20 +23,26 @@ struct CompareArgs {
 };
 
 int compare_command(const CompareArgs& a) {
-  const Scenario base = load_scenario(a.scenario.config, scenario_overrides(a.scenario));
+  std::map<std::string, ControllerParams> own_params;  // --params FILE, per controller
+  const Scenario base =
+      load_scenario(a.scenario.config, scenario_overrides(a.scenario, own_params));
   std::vector<std::string> controllers = split(a.controllers, ',');
   std::erase(controllers, "");
   if (controllers.empty()) throw std::runtime_error("--controllers: expected a,b,c");
+  for (const auto& [name, _] : own_params)
+    if (std::find(controllers.begin(), controllers.end(), name) == controllers.end())
+      throw std::runtime_error("--params: a file for '" + name + "', which --controllers lacks");
   std::optional<std::filesystem::path> models;
   if (!a.models.empty()) models = a.models;
   const Interrupts interrupts;
   ProgressBar bar(a.controllers);
   const Comparison c = run_comparison(base.trajectory.name, base, controllers, models, a.out,
-                                      a.recording, run_control(interrupts, bar));
+                                      a.recording, run_control(interrupts, bar), {}, own_params);
   std::fputs(format_ise_table(c, a.truth).c_str(), stdout);
   if (!c.complete())
-    std::fprintf(stderr, "tracklab: the comparison did not run to its end: the table covers the "
-                         "periods that ran\n");
+    std::fprintf(stderr,
+                 "tracklab: the comparison did not run to its end: the table covers the "
+                 "periods that ran\n");
   std::printf("tables: %s/ise.csv, %s/ise.json\n", a.out.c_str(), a.out.c_str());
   for (const auto& f : c.files) std::printf("  %s\n", f.c_str());
   int rc = 0;

@@ -3,13 +3,17 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
 
 #include "apps/cli/commands.hpp"
 #include "apps/cli/options.hpp"
 #include "core/atomic_file.hpp"
 #include "core/data_path.hpp"
+#include "core/format.hpp"
 #include "session/comparison.hpp"
+#include "session/params_file.hpp"
+#include "session/tune.hpp"
 
 namespace tracklab::cli {
 
@@ -21,9 +25,33 @@ namespace fs = std::filesystem;
 
 struct ReproduceArgs {
   std::string what = "paper", out = "runs/paper", models;
-  std::vector<std::string> set;
-  bool videos = false;
+  std::vector<std::string> set, params;
+  bool videos = false, tuned = false;
+  std::size_t budget = 30;
   RecordingOptions recording;
+};
+
+// --tuned: what every controller is tuned for, the same for all of them. The four ISE the
+// paper's tables report, against odometry as it measured them, with equal weights: a gain set
+// that buys one error with another gets no credit for it.
+constexpr const char* kTunedObjective =
+    "ise.odometry.e_x + ise.odometry.e_y + ise.odometry.e_v + ise.odometry.e_w";
+
+// The parameters each controller has to tune: the kinematic layer's gains for all, and LACr's
+// inner-loop gains. PI's inner gains default to the Ziegler-Nichols rule (a 0 sentinel within
+// [0, 1000]), which a box search cannot start from; they stay with the rule.
+const std::vector<std::pair<std::string, std::vector<std::string>>> kTunedParams = {
+    {"lacr", {"k_x", "k_y", "k_theta", "k1", "k2", "k3", "k4"}},
+    {"lacr-kinematic", {"k_x", "k_y", "k_theta"}},
+    {"pi", {"k_x", "k_y", "k_theta"}},
+};
+
+struct Tables {
+  std::vector<Comparison> results;
+  std::string report, checks;
+  std::vector<bool> holds;         // each check, in order
+  std::vector<std::string> names;  // what each check asks
+  bool complete = false;
 };
 
 // Guevara et al. (2019), Tables 1 and 2, as printed.
@@ -38,14 +66,11 @@ fs::path world(const char* name) {
   return data_root() / "worlds" / name;
 }
 
-int reproduce_command(const ReproduceArgs& a) {
-  if (a.what != "paper")
-    throw std::runtime_error("reproduce: unknown experiment '" + a.what + "' (expected: paper)");
-  std::optional<fs::path> models;
-  if (!a.models.empty()) models = a.models;
-  const fs::path out = a.out;
-  const Interrupts interrupts;
-
+// The paper's three tables with per-controller parameters `own` into out/<table>/.
+Tables run_tables(const ReproduceArgs& a, const fs::path& out,
+                  const std::map<std::string, ControllerParams>& own,
+                  const std::optional<fs::path>& models, const Interrupts& interrupts,
+                  const std::string& label) {
   struct Experiment {
     const char* title;
     const char* scenario;
@@ -70,32 +95,32 @@ int reproduce_command(const ReproduceArgs& a) {
        &kTable2Circle,
        "table2-circle"},
   };
-  std::string report;
-  std::vector<Comparison> results;
+  Tables t;
   for (const Experiment& e : experiments) {
     const Scenario s = load_scenario(world(e.scenario), a.set);
     RecordingOptions rec = a.recording;
     if (a.videos) rec.video = (out / e.dir / "race.mp4").string();
     ProgressBar bar(e.dir);
-    results.push_back(run_comparison(e.title, s, e.controllers, models, out / e.dir, rec,
-                                     run_control(interrupts, bar)));
-    const std::string table = format_ise_table(results.back(), false, e.paper);
+    t.results.push_back(run_comparison(label + e.title, s, e.controllers, models, out / e.dir, rec,
+                                       run_control(interrupts, bar), {}, own));
+    const std::string table = format_ise_table(t.results.back(), false, e.paper);
     std::fputs(table.c_str(), stdout);
     std::fputs("\n", stdout);
-    report += table + "\n";
+    t.report += table + "\n";
     if (interrupts.requested()) break;
   }
 
   // The shapes the paper's conclusions rest on, checked on our numbers.
-  std::string checks;
   auto check = [&](bool ok, const std::string& what) {
-    checks += std::string(ok ? "  [ok]   " : "  [DIFF] ") + what + "\n";
+    t.checks += std::string(ok ? "  [ok]   " : "  [DIFF] ") + what + "\n";
+    t.holds.push_back(ok);
+    t.names.push_back(what.substr(0, what.find(" (")));
   };
-  const bool all_complete =
-      results.size() == 3 &&
-      std::all_of(results.begin(), results.end(), [](const Comparison& c) { return c.complete(); });
-  if (all_complete) {
-    const auto& t1 = results[0].columns;
+  t.complete =
+      t.results.size() == 3 && std::all_of(t.results.begin(), t.results.end(),
+                                           [](const Comparison& c) { return c.complete(); });
+  if (t.complete) {
+    const auto& t1 = t.results[0].columns;
     const ErrorComponents &l = ise_of(t1[0].outcome.metrics, false),
                           &k = ise_of(t1[1].outcome.metrics, false);
     for (auto [name, f] : {std::pair{"e_x", &ErrorComponents::e_x},
@@ -109,7 +134,7 @@ int reproduce_command(const ReproduceArgs& a) {
       check(rel <= 0.25, buf);
     }
     for (int i : {1, 2}) {
-      const auto& cols = results[i].columns;
+      const auto& cols = t.results[i].columns;
       const double pi_w = ise_of(cols[0].outcome.metrics, false).e_w;
       const double lacr_w = ise_of(cols[1].outcome.metrics, false).e_w;
       char buf[160];
@@ -117,22 +142,129 @@ int reproduce_command(const ReproduceArgs& a) {
                     i == 1 ? "square" : "circle", lacr_w, pi_w);
       check(lacr_w < pi_w, buf);
     }
-    std::printf("What the paper's conclusions rest on:\n%s", checks.c_str());
+    std::printf("What the paper's conclusions rest on%s:\n%s", label.empty() ? "" : " (tuned)",
+                t.checks.c_str());
   }
-  report += "checks:\n" + checks;
+  t.report += "checks:\n" + t.checks;
+  return t;
+}
+
+// --tuned: each controller tuned on the paper's square for kTunedObjective; its best gains.
+std::map<std::string, ControllerParams> tune_all(const ReproduceArgs& a, const fs::path& out,
+                                                 const std::map<std::string, ControllerParams>& own,
+                                                 const std::optional<fs::path>& models,
+                                                 const Interrupts& interrupts,
+                                                 std::string& report) {
+  std::map<std::string, ControllerParams> tuned = own;
+  const std::unique_ptr<PointRunner> runner = make_thread_runner(0);
+  std::printf("Tuning each controller on the paper's square, %zu evaluations each, for\n  %s\n\n",
+              a.budget, kTunedObjective);
+  report += std::string("tuned for: ") + kTunedObjective + " on paper-square.yaml\n";
+  for (const auto& [controller, params] : kTunedParams) {
+    TuneSpec spec;
+    spec.scenarios = {world("paper-square.yaml")};
+    if (const auto it = own.find(controller); it != own.end())
+      for (const auto& [k, v] : it->second) spec.set.push_back("controller." + k + "=" + v);
+    spec.set.insert(spec.set.end(), a.set.begin(), a.set.end());
+    spec.controller = controller;
+    spec.params = params;
+    spec.objective = kTunedObjective;
+    spec.budget = a.budget;
+    TuneOptions options;
+    options.out_dir = out / "tuned" / controller;
+    options.models = models;
+    options.stop = interrupts.token();
+    ProgressBar bar("tune " + controller, true);  // a line per 10 % in a log
+    options.progress = [&](const Evaluation& e, const Evaluation&) {
+      bar.update(static_cast<double>(e.index + 1), static_cast<double>(spec.budget));
+    };
+    const TuneResult r = tune(spec, options, *runner);
+    const std::string table = controller + " (" + r.algorithm + ", " +
+                              std::to_string(r.history.size()) + " evaluations):\n" +
+                              format_tune_comparison(r);
+    std::printf("%s\n", table.c_str());
+    std::fflush(stdout);
+    report += table + "\n";
+    const Evaluation& best = r.history.at(r.best);
+    for (std::size_t i = 0; i < r.params.size(); ++i)
+      tuned[controller][r.params[i].name] = format_number(best.values[i]);
+    if (interrupts.requested()) break;
+  }
+  return tuned;
+}
+
+int reproduce_command(const ReproduceArgs& a) {
+  if (a.what != "paper")
+    throw std::runtime_error("reproduce: unknown experiment '" + a.what + "' (expected: paper)");
+  if (a.tuned && a.budget == 0) throw std::runtime_error("--budget 0: expected at least 1");
+  std::optional<fs::path> models;
+  if (!a.models.empty()) models = a.models;
+  const fs::path out = a.out;
+  const Interrupts interrupts;
+  // --params FILE: each file's values on its own controller, in every table.
+  std::map<std::string, ControllerParams> own;
+  for (const std::string& file : a.params) {
+    const ParamsFile p = load_params_file(file);
+    if (p.controller != "lacr" && p.controller != "lacr-kinematic" && p.controller != "pi")
+      throw std::runtime_error("--params " + file + ": gains for '" + p.controller +
+                               "', which the paper's tables do not run (lacr, lacr-kinematic, pi)");
+    if (own.count(p.controller))
+      throw std::runtime_error("--params " + file + ": a second file for '" + p.controller + "'");
+    for (const auto& [k, v] : p.values) own[p.controller][k] = v;
+  }
+
+  std::string report;
+  std::map<std::string, ControllerParams> tuned;
+  if (a.tuned) tuned = tune_all(a, out, own, models, interrupts, report);
+  Tables base;
+  if (!interrupts.requested()) {
+    base = run_tables(a, out, own, models, interrupts, "");
+    report += base.report;
+  }
+  Tables best;
+  if (a.tuned && !interrupts.requested()) {
+    best = run_tables(a, out / "tuned", tuned, models, interrupts, "Tuned gains: ");
+    report += "\nwith each controller's tuned gains:\n" + best.report;
+    if (base.complete && best.complete) {
+      std::string verdict = "\nDo the paper's conclusions hold at every controller's best gains?\n";
+      for (std::size_t i = 0; i < base.holds.size() && i < best.holds.size(); ++i)
+        verdict += std::string("  ") + (best.holds[i] ? "[holds]   " : "[fails]   ") +
+                   best.names[i] + " (default gains: " + (base.holds[i] ? "holds" : "fails") +
+                   ")\n";
+      std::size_t kept = 0;
+      for (bool h : best.holds) kept += h;
+      verdict += "  " + std::to_string(kept) + " of " + std::to_string(best.holds.size()) +
+                 " checks hold with tuned gains (default gains: " +
+                 std::to_string(std::count(base.holds.begin(), base.holds.end(), true)) + ")\n";
+      const bool square = best.holds.size() == 6 && best.holds[4],
+                 circle = best.holds.size() == 6 && best.holds[5];
+      verdict += std::string("  LACr's e_w below PI's: ") +
+                 (square && circle ? "still holds on both trajectories"
+                  : square         ? "holds on the square only"
+                  : circle         ? "holds on the circle only"
+                                   : "no longer holds") +
+                 "\n";
+      std::fputs(verdict.c_str(), stdout);
+      report += verdict;
+    }
+  }
   write_file_atomically(out / "report.txt", report);
   std::printf("report: %s\n", (out / "report.txt").c_str());
-  for (const auto& r : results)
-    for (const auto& f : r.files)
-      // The tables' own figures and videos; each run's folder has its figures too.
-      if (fs::path(f).parent_path().parent_path() == out) std::printf("  %s\n", f.c_str());
-  for (const auto& r : results)
-    for (const auto& c : r.columns)
-      if (c.outcome.status == RunStatus::failed) {
-        std::fprintf(stderr, "tracklab: %s failed: %s\n", c.controller.c_str(),
-                     c.outcome.error.c_str());
-        return 1;
-      }
+  for (const Tables* t : {&base, &best})
+    for (const auto& r : t->results)
+      for (const auto& f : r.files)
+        // The tables' own figures and videos; each run's folder has its figures too.
+        if (fs::path(f).parent_path().parent_path() == out ||
+            fs::path(f).parent_path().parent_path() == out / "tuned")
+          std::printf("  %s\n", f.c_str());
+  for (const Tables* t : {&base, &best})
+    for (const auto& r : t->results)
+      for (const auto& c : r.columns)
+        if (c.outcome.status == RunStatus::failed) {
+          std::fprintf(stderr, "tracklab: %s failed: %s\n", c.controller.c_str(),
+                       c.outcome.error.c_str());
+          return 1;
+        }
   return interrupts.requested() ? 130 : 0;
 }
 
@@ -144,6 +276,15 @@ void add_reproduce_command(CLI::App& app) {
   cmd->add_option("experiment", a->what, "paper: Guevara et al. 2019, Tables 1 and 2")->required();
   cmd->add_option("--out", a->out, "Output folder")->capture_default_str();
   cmd->add_option("--set", a->set, "Override a scenario key in every run: a.b=value");
+  cmd->add_option("--params", a->params,
+                  "A controller's parameters from a file (tune's tuned.yaml), on that controller "
+                  "in every table; repeatable")
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("--tuned", a->tuned,
+                "Tune each controller on the paper's square first, then run the tables with "
+                "those gains beside the default-gain ones");
+  cmd->add_option("--budget", a->budget, "--tuned: evaluations per controller")
+      ->capture_default_str();
   cmd->add_option("--models", a->models, "FOPDT models YAML written by `tracklab identify`")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--videos", a->videos,

@@ -9,6 +9,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "session/params_file.hpp"
+
 namespace tracklab::cli {
 
 namespace {
@@ -44,17 +46,60 @@ void add_scenario_flags(CLI::App& cmd, ScenarioFlags& f, bool controller) {
                  "square | circle | lemniscate | figure-eight | line | csv:FILE");
   cmd.add_option("--duration", f.duration, "Seconds to run (default: one lap)")
       ->check(CLI::PositiveNumber);
+  cmd.add_option("--params", f.params,
+                 "Controller parameters from a file (tune's tuned.yaml), before --set; repeatable "
+                 "for several controllers")
+      ->check(CLI::ExistingFile);
   cmd.add_option("--set", f.set, "Override a scenario key: a.b=value (repeatable)");
 }
 
-std::vector<std::string> scenario_overrides(const ScenarioFlags& f) {
+namespace {
+
+std::vector<std::string> flag_overrides(const ScenarioFlags& f) {
   if (std::isnan(f.duration)) throw std::runtime_error("--duration: expected a number of seconds");
   std::vector<std::string> o;
   if (!f.controller.empty()) o.push_back("controller.name=" + f.controller);
   if (!f.trajectory.empty()) o.push_back("trajectory.name=" + f.trajectory);
   if (f.duration > 0) o.push_back(session::set_number("duration", f.duration));
   if (!f.backend.empty()) o.push_back("backend=" + f.backend);
+  return o;
+}
+
+}  // namespace
+
+std::vector<std::string> scenario_overrides(const ScenarioFlags& f) {
+  std::vector<std::string> o = flag_overrides(f);
+  if (!f.params.empty()) {
+    // The run's controller, as the config, the flags and --set make it (a cheap YAML read).
+    std::vector<std::string> all = o;
+    all.insert(all.end(), f.set.begin(), f.set.end());
+    const std::string controller = load_scenario(f.config, all).controller.name;
+    for (const std::string& file : f.params) {
+      const session::ParamsFile p = session::load_params_file(file);
+      session::check_params_controller(p, controller);
+      const auto po = session::params_overrides(p);
+      o.insert(o.end(), po.begin(), po.end());
+    }
+  }
   o.insert(o.end(), f.set.begin(), f.set.end());
+  return o;
+}
+
+std::vector<std::string> scenario_overrides(
+    const ScenarioFlags& f, std::map<std::string, ControllerParams>& per_controller) {
+  std::vector<std::string> o = flag_overrides(f);
+  o.insert(o.end(), f.set.begin(), f.set.end());
+  for (const std::string& file : f.params) {
+    const session::ParamsFile p = session::load_params_file(file);
+    if (per_controller.count(p.controller))
+      throw std::runtime_error("--params " + file + ": a second file for '" + p.controller + "'");
+    ControllerParams& values = per_controller[p.controller];
+    for (const auto& [k, v] : p.values) values[k] = v;
+  }
+  // An explicit --set controller.<k> comes after the files, so it wins.
+  for (const std::string& s : f.set)
+    if (s.rfind("controller.", 0) == 0 && s.find('=') != std::string::npos)
+      for (auto& [_, values] : per_controller) values.erase(s.substr(11, s.find('=') - 11));
   return o;
 }
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <map>
 #include <stop_token>
 #include <string>
 #include <thread>
@@ -21,12 +22,19 @@ struct ScenarioFlags {
   std::string config, controller, trajectory, backend;
   double duration = 0;
   std::vector<std::string> set;
+  std::vector<std::string> params;  // --params FILE (a tuned.yaml), repeatable
 };
-// Adds --config, --trajectory, --duration and --set (and --controller when `controller`).
+// Adds --config, --trajectory, --duration, --params and --set (and --controller when
+// `controller`).
 void add_scenario_flags(CLI::App& cmd, ScenarioFlags& flags, bool controller);
-// The flags as overrides "key=value", applied before the explicit --set ones; throws on a NaN
-// duration.
+// The flags as overrides "key=value": the --params files' values, then the explicit --set ones.
+// Each params file must be for the run's controller (--controller, or the one the config and
+// --set give). Throws on a NaN duration or a params file for another controller.
 std::vector<std::string> scenario_overrides(const ScenarioFlags& flags);
+// The same without the params files, and those read, for a command that applies each file only
+// to its own controller (compare, reproduce). Throws on two files for one controller.
+std::vector<std::string> scenario_overrides(
+    const ScenarioFlags& flags, std::map<std::string, ControllerParams>& per_controller);
 
 // SIGINT and SIGTERM, from construction on, request a stop on token(); the previous handlers
 // come back on destruction. One at a time per process.

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "hardware/arcos/packets.hpp"
+#include "bench/support/ratio_reporter.hpp"
 #include "hardware/arcos/server.hpp"
 #include "session/served_world.hpp"
 #include "robot/profile.hpp"
@@ -144,43 +145,25 @@ void serve_sim_second(benchmark::State& st, const char* physics) {
 BENCHMARK_CAPTURE(serve_sim_second, bullet, "bullet")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(serve_sim_second, firmware, "firmware")->Unit(benchmark::kMicrosecond);
 
-// Console output plus a ratio table against the baseline, from the same run.
-class RatioReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const auto& r : runs)
-      if (r.run_type == Run::RT_Iteration)
-        ns_[r.benchmark_name()] =
-            r.GetAdjustedCPUTime() * (r.time_unit == benchmark::kMicrosecond ? 1e3 : 1.0);
-    ConsoleReporter::ReportRuns(runs);
-  }
-  void Finalize() override {
-    ConsoleReporter::Finalize();
-    double base = ns_.count("BM_Baseline_MemcpySip") ? ns_["BM_Baseline_MemcpySip"] : 0;
-    if (base <= 0) return;
-    std::printf("\nratio to a %zu-byte memcpy (%.2f ns) measured in this run:\n", kSipBytes.size(),
-                base);
-    for (const auto& [name, ns] : ns_)
-      std::printf("  %-28s %10.1f x   (%.3f us)\n", name.c_str(), ns / base, ns / 1e3);
-    if (ns_.count("BM_ServeRobotSimSecond")) {
-      double per_robot = ns_["BM_ServeRobotSimSecond"] * 1e-9;  // CPU s per simulated s
-      std::printf(
-          "robots one core can serve at 10 Hz in real time: ~%.0f (%.3f ms CPU per "
-          "robot per second)\n",
-          1.0 / per_robot, per_robot * 1e3);
-    }
-  }
 
- private:
-  std::map<std::string, double> ns_;
-};
+
+// Each benchmark as a ratio to the memcpy baseline, and what that makes of one core.
+void summary(const tracklab::bench::Timings& s) {
+  const auto base = s.find("BM_Baseline_MemcpySip");
+  if (base == s.end() || base->second <= 0) return;
+  std::printf("\nratio to a %zu-byte memcpy (%.2f ns) measured in this run:\n", kSipBytes.size(),
+              base->second * 1e9);
+  for (const auto& [name, sec] : s)
+    std::printf("  %-28s %10.1f x   (%.3f us)\n", name.c_str(), sec / base->second, sec * 1e6);
+  if (const auto robot = s.find("serve_sim_second/bullet"); robot != s.end())
+    std::printf(
+        "robots one core can serve at 10 Hz in real time: ~%.0f (%.3f ms CPU per "
+        "robot per second)\n",
+        1.0 / robot->second, robot->second * 1e3);
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  RatioReporter reporter;
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  benchmark::Shutdown();
-  return 0;
+  return tracklab::bench::run_with_ratios(argc, argv, summary);
 }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/support/ratio_reporter.hpp"
 #include "experiment/controller_plugin.hpp"
 
 namespace {
@@ -43,29 +44,17 @@ void compute(benchmark::State& state, const std::string& plugin) {
   }
 }
 
-// Console output plus, at the end, each benchmark's time per call over the baseline's.
-class RatioReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const Run& r : runs)
-      if (r.run_type == Run::RT_Iteration && r.iterations > 0)
-        ns_[r.benchmark_name()] = r.GetAdjustedCPUTime();  // CPU time: the machine is shared
-    ConsoleReporter::ReportRuns(runs);
-  }
-  void Finalize() override {
-    ConsoleReporter::Finalize();
-    const auto base = ns_.find("compute/empty");
-    if (base == ns_.end()) return;
-    std::printf("\ncompute() per call, ratio to the empty plugin (%.1f ns) in this run:\n",
-                base->second);
-    for (const auto& [name, ns] : ns_)
-      std::printf("  %-24s %8.1f ns  x%.2f  %s\n", name.c_str(), ns, ns / base->second,
-                  ns < 1000 ? "(< 1 us goal met)" : "(over the 1 us goal)");
-  }
 
- private:
-  std::map<std::string, double> ns_;
-};
+// Each built-in's time per call over the empty plugin's, from the same run.
+void summary(const tracklab::bench::Timings& s) {
+  const auto base = s.find("compute/empty");
+  if (base == s.end()) return;
+  std::printf("\ncompute() per call, ratio to the empty plugin (%.1f ns) in this run:\n",
+              base->second * 1e9);
+  for (const auto& [name, sec] : s)
+    std::printf("  %-24s %8.1f ns  x%.2f  %s\n", name.c_str(), sec * 1e9, sec / base->second,
+                sec < 1e-6 ? "(< 1 us goal met)" : "(over the 1 us goal)");
+}
 
 }  // namespace
 
@@ -76,8 +65,5 @@ int main(int argc, char** argv) {
     benchmark::RegisterBenchmark((std::string("compute/") + name).c_str(), compute,
                                  std::string(name))
         ->Unit(benchmark::kNanosecond);
-  benchmark::Initialize(&argc, argv);
-  RatioReporter reporter;
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  benchmark::Shutdown();
+  return tracklab::bench::run_with_ratios(argc, argv, summary);
 }

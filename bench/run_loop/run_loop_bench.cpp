@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/support/ratio_reporter.hpp"
 #include "experiment/scenario.hpp"
 #include "physics/sim_backend.hpp"
 #include "experiment/tracking_run.hpp"
@@ -90,30 +91,21 @@ TRACKLAB_RUN_BENCH(lacr, "lacr");
 TRACKLAB_RUN_BENCH(lacr_kinematic, "lacr-kinematic");
 TRACKLAB_RUN_BENCH(pi, "pi");
 
-// Prints each full run's CPU time as a ratio to the physics_only just before it (same commands).
-class RatioReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    ConsoleReporter::ReportRuns(runs);
-    for (const Run& r : runs) {
-      if (r.run_name.function_name.rfind("physics_only", 0) == 0) {
-        base_ = r.GetAdjustedCPUTime();
-      } else if (base_ > 0) {
-        std::printf("  %-28s %.3f x physics alone (goal <= 1.10)\n", r.benchmark_name().c_str(),
-                    r.GetAdjustedCPUTime() / base_);
-      }
-    }
-  }
 
- private:
-  double base_ = 0;
-};
+// Each full run's CPU time as a ratio to physics_only with the same controller's commands.
+void summary(const tracklab::bench::Timings& s) {
+  std::printf("\n");
+  for (const auto& [name, sec] : s) {
+    if (name.rfind("full_run/", 0) != 0) continue;
+    const auto base = s.find("physics_only/" + name.substr(9));
+    if (base != s.end())
+      std::printf("  %-28s %.3f x physics alone (goal <= 1.10)\n", name.c_str(),
+                  sec / base->second);
+  }
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  RatioReporter reporter;
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  benchmark::Shutdown();
+  return tracklab::bench::run_with_ratios(argc, argv, summary);
 }

@@ -8,6 +8,7 @@
 #include <map>
 #include <string>
 
+#include "bench/support/ratio_reporter.hpp"
 #include "robot/motor.hpp"
 #include "robot/profile.hpp"
 #include "physics/sim_backend.hpp"
@@ -57,33 +58,20 @@ void sim_backend(benchmark::State& state) {
   for (auto _ : state) second();
 }
 
-class RatioReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const Run& r : runs)
-      if (r.run_type == Run::RT_Iteration && r.iterations > 0)
-        // CPU seconds per iteration: the machine is shared, wall time would count the others.
-        s_[r.benchmark_name()] =
-            r.GetAdjustedCPUTime() / benchmark::GetTimeUnitMultiplier(r.time_unit);
-    ConsoleReporter::ReportRuns(runs);
-  }
-  void Finalize() override {
-    ConsoleReporter::Finalize();
-    const auto base = s_.find("sim_second/bare_bullet");
-    const auto sim = s_.find("sim_second/sim_backend");
-    if (base == s_.end() || sim == s_.end()) return;
-    std::printf("\none simulated second (1000 physics steps), CPU time in this run:\n");
-    std::printf("  bare Bullet loop  %8.3f ms  real-time factor %6.0f\n", 1e3 * base->second,
-                1.0 / base->second);
-    std::printf("  SimBackend        %8.3f ms  real-time factor %6.0f  (goal >= 100: %s)\n",
-                1e3 * sim->second, 1.0 / sim->second, 1.0 / sim->second >= 100 ? "met" : "missed");
-    std::printf("  ratio SimBackend / bare = %.3f  (goal <= 1.2: %s)\n", sim->second / base->second,
-                sim->second / base->second <= 1.2 ? "met" : "missed");
-  }
 
- private:
-  std::map<std::string, double> s_;
-};
+// The real-time factors and the ratio, from the same run.
+void summary(const tracklab::bench::Timings& s) {
+  const auto base = s.find("sim_second/bare_bullet");
+  const auto sim = s.find("sim_second/sim_backend");
+  if (base == s.end() || sim == s.end()) return;
+  std::printf("\none simulated second (1000 physics steps), CPU time in this run:\n");
+  std::printf("  bare Bullet loop  %8.3f ms  real-time factor %6.0f\n", 1e3 * base->second,
+              1.0 / base->second);
+  std::printf("  SimBackend        %8.3f ms  real-time factor %6.0f  (goal >= 100: %s)\n",
+              1e3 * sim->second, 1.0 / sim->second, 1.0 / sim->second >= 100 ? "met" : "missed");
+  std::printf("  ratio SimBackend / bare = %.3f  (goal <= 1.2: %s)\n", sim->second / base->second,
+              sim->second / base->second <= 1.2 ? "met" : "missed");
+}
 
 }  // namespace
 
@@ -92,9 +80,5 @@ int main(int argc, char** argv) {
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("sim_second/sim_backend", sim_backend)
       ->Unit(benchmark::kMillisecond);
-  benchmark::Initialize(&argc, argv);
-  RatioReporter reporter;
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  benchmark::Shutdown();
-  return 0;
+  return tracklab::bench::run_with_ratios(argc, argv, summary);
 }

@@ -58,4 +58,27 @@ class KinematicLayer {
 // Clamps x to [-limit, limit].
 double saturate(double x, double limit);
 
+// What lacr and pi share: the kinematic layer's references, then one speed loop per channel.
+// `close(loop, reference, measured, limit)` is the channel's loop law, returning the command.
+template <class Loop>
+struct SpeedLoops {
+  KinematicLayer layer;
+  Loop linear, angular;
+  double v_max = 0, w_max = 0;
+
+  void reset() {
+    layer.reset();
+    linear.reset();
+    angular.reset();
+  }
+  template <class Close>
+  void compute(const tl_controller_input& in, tl_controller_output& out, Close close) {
+    const KinematicRefs r = layer.step(in);
+    out.v_ref = r.v_ez;
+    out.w_ref = r.w_ez;
+    out.v_cmd = close(linear, r.v_ez, in.v, v_max);
+    out.w_cmd = close(angular, r.w_ez, in.w, w_max);
+  }
+};
+
 }  // namespace tracklab::builtin

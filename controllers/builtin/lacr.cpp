@@ -83,37 +83,31 @@ class Lacr {
   void configure(const tl_controller_config& c) {
     check_config(c);
     const double* p = c.params;
-    layer_.configure({p[kX], p[kY], p[kTheta], to_estimate(p[kEstimate])}, c.T, c.v_max, c.w_max);
+    loops_.layer.configure({p[kX], p[kY], p[kTheta], to_estimate(p[kEstimate])}, c.T, c.v_max,
+                           c.w_max);
     // e^(-t0 s) ~ 1/(t0 s + 1): K_A = (t0 + tau)/(t0 tau), K_B = 1/(t0 tau), eqs. 23-24.
-    linear_.configure((p[kT0V] + p[kTauV]) / (p[kT0V] * p[kTauV]), 1 / (p[kT0V] * p[kTauV]), p[kKv],
-                      p[k1], p[k2]);
-    angular_.configure((p[kT0W] + p[kTauW]) / (p[kT0W] * p[kTauW]), 1 / (p[kT0W] * p[kTauW]),
-                       p[kKw], p[k3], p[k4]);
+    loops_.linear.configure((p[kT0V] + p[kTauV]) / (p[kT0V] * p[kTauV]), 1 / (p[kT0V] * p[kTauV]),
+                            p[kKv], p[k1], p[k2]);
+    loops_.angular.configure((p[kT0W] + p[kTauW]) / (p[kT0W] * p[kTauW]), 1 / (p[kT0W] * p[kTauW]),
+                             p[kKw], p[k3], p[k4]);
     ref_estimate_ = to_estimate(p[kRefEstimate]);
-    T_ = c.T, v_max_ = c.v_max, w_max_ = c.w_max;
+    T_ = c.T, loops_.v_max = c.v_max, loops_.w_max = c.w_max;
     reset();
   }
-  void reset() {
-    layer_.reset();
-    linear_.reset();
-    angular_.reset();
-  }
+  void reset() { loops_.reset(); }
   void compute(const tl_controller_input& in, tl_controller_output& out) {
-    const KinematicRefs r = layer_.step(in);
-    out.v_ref = r.v_ez;
-    out.w_ref = r.w_ez;
-    out.v_cmd = saturate(linear_.step(r.v_ez, in.v, T_, ref_estimate_), v_max_);
-    out.w_cmd = saturate(angular_.step(r.w_ez, in.w, T_, ref_estimate_), w_max_);
+    loops_.compute(in, out, [&](Channel& loop, double ref, double measured, double limit) {
+      return saturate(loop.step(ref, measured, T_, ref_estimate_), limit);
+    });
   }
 
  private:
   static Estimate to_estimate(double index) {
     return static_cast<Estimate>(static_cast<int>(index));
   }
-  KinematicLayer layer_;
-  Channel linear_, angular_;
+  SpeedLoops<Channel> loops_;
   Estimate ref_estimate_ = Estimate::eq16;
-  double T_ = 0.1, v_max_ = 0, w_max_ = 0;
+  double T_ = 0.1;
 };
 
 }  // namespace

@@ -89,7 +89,7 @@ class PiController {
   void configure(const tl_controller_config& c) {
     check_config(c);
     const double* p = c.params;
-    layer_.configure(
+    loops_.layer.configure(
         {p[kX], p[kY], p[kTheta], static_cast<Estimate>(static_cast<int>(p[kEstimate]))}, c.T,
         c.v_max, c.w_max);
     const int rule = static_cast<int>(p[kRule]);
@@ -105,25 +105,19 @@ class PiController {
     if (p[kTiV] > 0) v.ti = p[kTiV];
     if (p[kKpW] > 0) w.kp = p[kKpW];
     if (p[kTiW] > 0) w.ti = p[kTiW];
-    linear_.configure(v, c.T, c.v_max);
-    angular_.configure(w, c.T, c.w_max);
+    loops_.linear.configure(v, c.T, c.v_max);
+    loops_.angular.configure(w, c.T, c.w_max);
   }
-  void reset() {
-    layer_.reset();
-    linear_.reset();
-    angular_.reset();
-  }
+  void reset() { loops_.reset(); }
   void compute(const tl_controller_input& in, tl_controller_output& out) {
-    const KinematicRefs r = layer_.step(in);
-    out.v_ref = r.v_ez;
-    out.w_ref = r.w_ez;
-    out.v_cmd = linear_.step(r.v_ez, in.v);
-    out.w_cmd = angular_.step(r.w_ez, in.w);
+    // Each Pi saturates (with anti-windup) at the limit it was configured with.
+    loops_.compute(in, out, [](Pi& loop, double ref, double measured, double) {
+      return loop.step(ref, measured);
+    });
   }
 
  private:
-  KinematicLayer layer_;
-  Pi linear_, angular_;
+  SpeedLoops<Pi> loops_;
 };
 
 }  // namespace

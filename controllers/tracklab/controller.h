@@ -3,7 +3,16 @@
  *
  * Lifecycle: create -> configure(params, T, limits) -> reset -> compute once per period -> destroy.
  * A controller never reads a clock: time and period come in its input. reset() returns it to the
- * state configure() left, so runs repeat bit for bit. */
+ * state configure() left, so runs repeat bit for bit.
+ *
+ * Threads: `tracklab sweep` runs many instances of one plugin at once, one per worker thread,
+ * from one dlopen of the library. So instances must be independent: every bit of state lives in
+ * the object create() returns, and a plugin keeps no mutable globals or statics (constant tables
+ * are fine), calls nothing that is not thread-safe (strtok, rand, setlocale, a non-reentrant
+ * library) and never changes process state (environment, working folder, signals). The host
+ * calls one instance from one thread at a time; different instances may run concurrently, and
+ * tracklab_controller_plugin() itself may be called from several threads at once (return a
+ * pointer to a static const description). */
 #ifndef TRACKLAB_CONTROLLER_H
 #define TRACKLAB_CONTROLLER_H
 

@@ -30,6 +30,7 @@ class Session {
     std::uint64_t malformed = 0;  // known IDs with a bad argument, dropped
     std::uint64_t reports = 0;    // SIPs sent
   };
+  // The robot must outlive the session.
   Session(ServedRobot& robot, Identity identity, bool offer_autobaud, LogFn log);
   void receive(std::span<const std::uint8_t> bytes, double t, std::vector<std::uint8_t>& out);
   void handle(const Packet& p, double t, std::vector<std::uint8_t>& out);
@@ -82,6 +83,7 @@ struct ServerOptions {
 
 class Server {
  public:
+  // The world must outlive the server; ~Server stops every connected robot.
   explicit Server(ServedWorld& world, ServerOptions options = {});
   ~Server();
   Server(const Server&) = delete;

@@ -36,15 +36,17 @@ class Loader : public ::testing::Test {
   void TearDown() override { unsetenv("TRACKLAB_PLUGIN_PATH"); }
 };
 
-TEST_F(Loader, SearchPathPutsTheEnvironmentFirstThenTheBuildThenTheInstall) {
+TEST_F(Loader, SearchPathPutsTheEnvironmentFirstThenTheInstallThenTheBuild) {
+  // An installed program must load its own plugins even when a build tree is still around.
   setenv("TRACKLAB_PLUGIN_PATH", "/a:/b/c::", 1);
   const auto dirs = controller_search_path();
   ASSERT_GE(dirs.size(), 4u);
   EXPECT_EQ(dirs[0], "/a");
   EXPECT_EQ(dirs[1], "/b/c");
-  EXPECT_EQ(dirs[2], std::filesystem::path(TRACKLAB_BUILD_PLUGIN_DIR).lexically_normal());
-  EXPECT_EQ(dirs[3].filename(), "plugins");
-  EXPECT_EQ(dirs[3].parent_path().filename(), "tracklab");
+  EXPECT_EQ(dirs[2].filename(), "plugins");
+  EXPECT_EQ(dirs[2].parent_path().filename(), "tracklab");
+  EXPECT_EQ(dirs[2].parent_path().parent_path().filename(), "lib");
+  EXPECT_EQ(dirs[3], std::filesystem::path(TRACKLAB_BUILD_PLUGIN_DIR).lexically_normal());
 }
 
 TEST_F(Loader, LoadsTheBuiltInsByNameFromTheBuildFolder) {

@@ -1,6 +1,7 @@
 // Sweep specs: flags and spec files parsed, refused with the key or line named, written back
 // bit for bit, and expanded in a stated order with draws that depend on nothing but
-// (seed, grid point, sample, key). Expected values are worked by hand in the comments.
+// (seed, sample, key): every grid point and controller meets the same random robots. Expected
+// values are worked by hand in the comments.
 #include <gtest/gtest.h>
 #include <stdlib.h>
 
@@ -380,13 +381,35 @@ TEST(Expand, ControllersMeetTheSameRandomRobots) {
       EXPECT_EQ(points[i].values, points[c * per_controller + i].values);
       EXPECT_EQ(points[i].seed, points[c * per_controller + i].seed);
     }
-  // Different grid points and samples draw different robots.
+  // Different samples draw different robots.
   EXPECT_NE(points[0].values[1], points[1].values[1]);
-  EXPECT_NE(points[0].values[1], points[5].values[1]);
-  EXPECT_NE(points[0].seed, points[5].seed);
+  EXPECT_NE(points[0].seed, points[1].seed);
 }
 
-TEST(Expand, DrawsDependOnlyOnSeedPointSampleAndKey) {
+TEST(Expand, GridPointsMeetTheSameRandomRobots) {
+  // Common random numbers: sample s draws the same robot at every grid point, so two gains are
+  // compared on identical robots. Grid point g, sample s is index g * 4 + s.
+  SweepSpec spec;
+  spec.grid = {parse_grid("controller.k3=0.5:0.9:3"), parse_grid("controller.k4=0.2,0.6")};
+  spec.random = {parse_random("world.floor_friction=uniform(0.4,1)")};
+  spec.samples = 4;
+  const auto points = expand(spec);
+  ASSERT_EQ(points.size(), 3u * 2u * 4u);
+  for (std::size_t g = 1; g < 6; ++g)
+    for (std::size_t s = 0; s < 4; ++s) {
+      const SweepPoint& p = points[g * 4 + s];
+      EXPECT_EQ(p.grid_point, g);
+      EXPECT_EQ(p.values[2], points[s].values[2]);
+      EXPECT_EQ(p.seed, points[s].seed);
+      EXPECT_NE(p.values[0].second + p.values[1].second,
+                points[s].values[0].second + points[s].values[1].second);
+    }
+  // Within one grid point the samples differ.
+  EXPECT_NE(points[0].values[2], points[1].values[2]);
+  EXPECT_NE(points[0].values[2], points[3].values[2]);
+}
+
+TEST(Expand, DrawsDependOnlyOnSeedSampleAndKey) {
   SweepSpec spec;
   spec.grid = {parse_grid("controller.k_x=0.5,1")};
   spec.random = {parse_random("world.floor_friction=uniform(0.4,1)")};

@@ -1,0 +1,129 @@
+"""tracklab.sweep: batch experiments over a grid of values and random draws, on threads or any
+concurrent.futures.Executor (a process pool, a Dask distributed client)."""
+
+import concurrent.futures as _futures
+import json as _json
+import os as _os
+import tempfile as _tempfile
+
+from . import _core
+
+
+def _text(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def _spec_yaml(scenario, controllers, grid, random, samples, seed, set, keep):
+    from . import Scenario, _controller_entry
+    spec = {"samples": int(samples), "seed": int(seed), "keep": keep}
+    overrides = []
+    if scenario is not None:
+        if not isinstance(scenario, Scenario):
+            scenario = Scenario.load(scenario)
+        if scenario.file:
+            spec["config"] = _os.path.abspath(scenario.file)
+        overrides += list(scenario.overrides)
+    overrides += list(set or [])
+    if overrides:
+        spec["set"] = overrides
+    if controllers:
+        names = []
+        for c in controllers:
+            name, instance = _controller_entry(c)
+            if instance is not None:
+                raise ValueError(f"sweep: controller {name!r} is a Python class; a sweep runs "
+                                 "plugins (its points may run in other processes)")
+            names.append(name)
+        spec["controllers"] = names
+    if grid:
+        spec["grid"] = {k: (v if isinstance(v, str) else [_text(x) for x in v])
+                        for k, v in dict(grid).items()}
+    if random:
+        rnd = {}
+        for k, v in dict(random).items():
+            if isinstance(v, str):
+                rnd[k] = v
+            else:
+                dist, a, b = v
+                rnd[k] = f"{dist}({_text(float(a))},{_text(float(b))})"
+        spec["random"] = rnd
+    # JSON is YAML: the spec parser reads it as it reads a sweep file.
+    return _json.dumps(spec)
+
+
+def run_point_task(spec_yaml, index, models, runs_dir, keep, diverged):
+    """One sweep point in a worker (process or machine): everything it needs comes as plain,
+    picklable values; the point is rebuilt from the spec."""
+    return _core.sweep_run_point(spec_yaml, index, models, runs_dir, keep, diverged)
+
+
+def map_points(executor, spec_yaml, indices, models, runs_dir, keep, diverged):
+    """Yields (index, row) as the executor finishes each point (called by the C++ runner)."""
+    if hasattr(executor, "get_executor") and not isinstance(executor, _futures.Executor):
+        executor = executor.get_executor()  # a distributed.Client
+    futures = {executor.submit(run_point_task, spec_yaml, i, models, runs_dir, keep, diverged): i
+               for i in indices}
+    try:
+        for f in _futures.as_completed(futures):
+            yield futures[f], f.result()
+    finally:
+        for f in futures:
+            f.cancel()
+
+
+def sweep(scenario=None, *, controllers=None, grid=None, random=None, samples=1, seed=1,
+          set=(), keep="none", spec=None, out=None, models=None, executor=None, jobs=0,
+          plots=False, frame=None):
+    """Runs a batch experiment (as `tracklab sweep`) and returns its rows.
+
+    scenario     the Scenario (or file) every run starts from (its overrides included)
+    controllers  plugin names compared on the same points (default: the scenario's)
+    grid         {key: [values] or "LO:HI:N"}: every combination, first key slowest
+    random       {key: "uniform(a,b)" | "normal(mu,sd)" | "lognormal(mu,sd)" or (dist, a, b)},
+                 drawn `samples` times per grid point from `seed` only
+    set          fixed "KEY=VALUE" overrides; keep: which runs keep their folder (all|failed|none)
+    spec         a sweep spec file (YAML) instead of the arguments above
+    out          folder for runs.csv, summary.csv, sweep.yaml and figures (default: temporary)
+    executor     None: `jobs` threads here (0: one per core); else any
+                 concurrent.futures.Executor (e.g. ProcessPoolExecutor) or a distributed.Client:
+                 each point is submitted as (spec, index), so it pickles to other processes
+    frame        return a pandas DataFrame (default: when pandas is installed) or a list of dicts
+
+    Rows are sorted by index: index, controller, grid_point, sample, seed, the varied keys,
+    status ("complete" | "failed"), error, and every metric flattened ("ise.truth.e_x", ...).
+    The results are identical whatever the executor or job count. Raises ValueError for a bad
+    spec (before any run) and KeyboardInterrupt on Ctrl-C (finished rows are kept in out).
+    """
+    if spec is not None:
+        with open(spec) as fh:
+            text = fh.read()
+        yaml = _core.sweep_spec_yaml(text, _os.fspath(spec),
+                                     _os.path.dirname(_os.path.abspath(spec)))
+    else:
+        yaml = _core.sweep_spec_yaml(
+            _spec_yaml(scenario, controllers, grid, random, samples, seed, set, keep), "sweep()",
+            _os.getcwd())
+    tmp = None
+    if out is None:
+        tmp = _tempfile.TemporaryDirectory(prefix="tracklab-sweep-")
+        out = _os.path.join(tmp.name, "sweep")
+    try:
+        result = _core.run_sweep(yaml, _os.fspath(out), _os.fspath(models) if models else "",
+                                 bool(plots), int(jobs), executor)
+    finally:
+        if tmp:
+            tmp.cleanup()
+    rows = result["rows"]
+    if frame is None or frame:
+        try:
+            import pandas
+        except ImportError:
+            if frame:
+                raise
+            return rows
+        return pandas.DataFrame(rows)
+    return rows
