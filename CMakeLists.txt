@@ -31,8 +31,12 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
-# Optional: sweeps over MPI ranks (Open MPI); without it the build has threads only.
-find_package(MPI COMPONENTS CXX)
+# Optional: sweeps over MPI ranks (Open MPI); without it the build has threads only. Off under
+# the sanitizers: Open MPI's memory hooks and its lifetime allocations are not ASan's to judge.
+option(TRACKLAB_WITH_MPI "Build sweeps over MPI ranks when Open MPI is found" ON)
+if(TRACKLAB_WITH_MPI AND NOT TRACKLAB_SANITIZE)
+  find_package(MPI COMPONENTS CXX)
+endif()
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 

@@ -12,6 +12,7 @@
 #include "apps/cli/commands.hpp"
 #include "apps/cli/options.hpp"
 #include "core/format.hpp"
+#include "session/params_file.hpp"
 #include "session/sweep.hpp"
 #ifdef TRACKLAB_WITH_MPI
 #include "session/mpi_runner.hpp"
@@ -25,7 +26,7 @@ namespace {
 
 struct SweepArgs {
   std::string config, spec_file, controllers, keep, models, out;
-  std::vector<std::string> grid, random, set;
+  std::vector<std::string> grid, random, set, params;
   std::size_t samples = 0;
   std::uint64_t seed = 0;
   unsigned jobs = 0;
@@ -68,6 +69,19 @@ SweepSpec spec_from(const SweepArgs& a) {
   if (a.has_samples) spec.samples = a.samples;
   if (a.has_seed) spec.seed = a.seed;
   if (!a.keep.empty()) spec.keep = a.keep;
+  // Gains in a file belong to one controller: a sweep of several could not give each its own
+  // through the shared `set`, so --params asks for a sweep of that controller alone.
+  for (const std::string& f : a.params) {
+    const ParamsFile p = load_params_file(f);
+    if (spec.controllers.size() > 1)
+      throw std::invalid_argument("--params " + f +
+                                  ": gains for one controller; sweep it alone (--controllers " +
+                                  p.controller + ")");
+    if (spec.controllers.empty()) spec.controllers.push_back(p.controller);
+    check_params_controller(p, spec.controllers.front());
+    const auto o = params_overrides(p);
+    spec.set.insert(spec.set.end(), o.begin(), o.end());
+  }
   spec.set.insert(spec.set.end(), a.set.begin(), a.set.end());
   if (a.spec_file.empty() && spec.config.empty())
     throw std::invalid_argument("sweep: give --config S.yaml (the scenario) or --spec sweep.yaml");
@@ -184,6 +198,9 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("--keep", a->keep, "Per-run folders kept in OUT/runs/: all | failed | none")
       ->check(CLI::IsMember({"all", "failed", "none"}));
   cmd->add_option("--set", a->set, "KEY=VALUE fixed for every run (repeatable)");
+  cmd->add_option("--params", a->params,
+                  "Gains file (tune's tuned.yaml) for the swept controller, before --set")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--models", a->models, "FOPDT models YAML written by `tracklab identify`")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--resume", a->resume, "Run only what OUT/runs.csv(.partial) does not hold");

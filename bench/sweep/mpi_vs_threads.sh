@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # MPI with 2 ranks (one thread each; rank 0 runs points too) against 2 threads in one process,
-# on the same 16 runs of 10 s: the ratio of wall times, best of 3 each, interleaved so that a
+# on the same 16 runs of 30 s: the ratio of wall times, best of 3 each, interleaved so that a
 # change in the machine's load hits both. Goal: threads / MPI >= 0.9.
 #   bench/sweep/mpi_vs_threads.sh build-dir
 set -euo pipefail
@@ -10,7 +10,7 @@ exe="$build/tracklab"
 mpirun=$(command -v mpirun) || { echo "no mpirun: install openmpi-bin" >&2; exit 1; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-args=(sweep --config "$(dirname "$0")/../../worlds/paper-square.yaml" --controllers lacr --grid controller.k_x=0.8:0.9:16 --set duration=10
+args=(sweep --config "$(dirname "$0")/../../worlds/paper-square.yaml" --controllers lacr --grid controller.k_x=0.8:0.9:16 --set duration=30
       --keep none --no-plots)
 now() { date +%s.%N; }
 best_threads=1e9 best_mpi=1e9

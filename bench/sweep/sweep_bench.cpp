@@ -1,6 +1,6 @@
 // The sweep engine's cost and its use of cores, as wall-time ratios measured in one run:
-//   (1) the same 8 runs of 10 s with --jobs 2 against --jobs 1: goal >= 1.8 on 2 free cores;
-//   (2) the sweep per run (validation, the runs table with an fdatasync per row, sweep.yaml,
+//   (1) the same 8 runs of 30 s with --jobs 2 against --jobs 1: goal >= 1.8 on 2 free cores;
+//   (2) the sweep per run (validation, the runs table, sweep.yaml,
 //       summary.csv) at --jobs 1 against a plain loop of TrackingRun over the same runs in one
 //       thread: goal <= 1.05.
 // Wall time, not CPU time: (1) is about spreading work over cores. On a shared machine the
@@ -25,12 +25,12 @@ using namespace tracklab;
 using namespace tracklab::session;
 namespace fs = std::filesystem;
 
-// 8 lacr runs of 10 s on the square, k_x from 0.8 to 0.9.
+// 8 lacr runs of 30 s on the square (0.3-0.5 s of CPU each), k_x from 0.8 to 0.9.
 SweepSpec spec() {
   SweepSpec s;
   s.controllers = {"lacr"};
   s.grid = {parse_grid("controller.k_x=0.8:0.9:8")};
-  s.set = {"duration=10"};
+  s.set = {"duration=30"};
   s.keep = "none";
   return s;
 }

@@ -111,6 +111,33 @@ TEST_F(CliSweep, WritesItsOutputsAndSweepYamlRepeatsItBitForBit) {
   EXPECT_FALSE(fs::exists(dir_ / "b" / "distribution.png"));
 }
 
+TEST_F(CliSweep, ParamsFileGivesTheSameRunsAsTheSameSetAndBelongsToOneController) {
+  std::ofstream(dir_ / "tuned.yaml") << "controller.name: lacr\ncontroller.k_x: 0.5\n";
+  const std::string grid = "sweep --config " + world("paper-square.yaml") +
+                           " --grid controller.k4=0.4,0.5 --set duration=4 --no-plots";
+  const Result p = tracklab(grid + " --params " + (dir_ / "tuned.yaml").string() + " --out " +
+                            (dir_ / "p").string());
+  ASSERT_EQ(p.rc, 0) << p.output;
+  const Result s = tracklab(grid + " --controllers lacr --set controller.k_x=0.5 --out " +
+                            (dir_ / "s").string());
+  ASSERT_EQ(s.rc, 0) << s.output;
+  EXPECT_EQ(slurp(dir_ / "p" / "runs.csv"), slurp(dir_ / "s" / "runs.csv"));
+  // ... and k_x = 0.5 is not the default 0.9: the file really changed the runs.
+  const Result d = tracklab(grid + " --controllers lacr --out " + (dir_ / "d").string());
+  ASSERT_EQ(d.rc, 0) << d.output;
+  EXPECT_NE(slurp(dir_ / "d" / "runs.csv"), slurp(dir_ / "s" / "runs.csv"));
+
+  const Result two = tracklab(grid + " --controllers lacr,pi --params " +
+                              (dir_ / "tuned.yaml").string() + " --out " + (dir_ / "t").string());
+  EXPECT_EQ(two.rc, 1) << two.output;
+  EXPECT_NE(two.output.find("sweep it alone"), std::string::npos) << two.output;
+  const Result other = tracklab(grid + " --controllers pi --params " +
+                                (dir_ / "tuned.yaml").string() + " --out " + (dir_ / "o").string());
+  EXPECT_EQ(other.rc, 1) << other.output;
+  EXPECT_FALSE(fs::exists(dir_ / "t" / "runs.csv"));
+  EXPECT_FALSE(fs::exists(dir_ / "o" / "runs.csv"));
+}
+
 TEST_F(CliSweep, AGainGridDrawsAHeatMap) {
   const Result r = tracklab("sweep --config " + world("paper-square.yaml") +
                             " --grid controller.k3=0.6,0.8 --grid controller.k4=0.3:0.5:2"
