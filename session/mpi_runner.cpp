@@ -36,7 +36,13 @@ void send_text(const std::string& text, int dest, int tag) {
 
 std::string recv_text(int source, int tag, MPI_Status* status_out = nullptr) {
   MPI_Status status;
-  check(MPI_Probe(source, tag, MPI_COMM_WORLD, &status), "MPI_Probe");
+  // Polled with a nap, not MPI_Probe: Open MPI's blocking calls spin, and a rank waiting for its
+  // next point would take a core from the worker threads doing the runs.
+  for (int flag = 0;;) {
+    check(MPI_Iprobe(source, tag, MPI_COMM_WORLD, &flag, &status), "MPI_Iprobe");
+    if (flag) break;
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
   int n = 0;
   MPI_Get_count(&status, MPI_CHAR, &n);
   std::string text(static_cast<std::size_t>(n), '\0');

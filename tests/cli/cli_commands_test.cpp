@@ -14,35 +14,19 @@
 #include <string>
 #include <thread>
 
+#include "tests/support/command.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
+using tracklab::test::Result;
+using tracklab::test::run_command;
+using tracklab::test::slurp;
 using tracklab::test::TempDir;
 
 namespace {
 
-struct Result {
-  int rc = -1;
-  std::string output;  // stdout and stderr together
-};
-
 Result tracklab(const std::string& args) {
-  const std::string cmd = std::string(TRACKLAB_EXE) + " " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  while (std::fgets(buf.data(), buf.size(), p)) r.output += buf.data();
-  const int status = pclose(p);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string slurp(const fs::path& f) {
-  std::ifstream in(f, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  return run_command(TRACKLAB_EXE, args);
 }
 
 class Cli : public ::testing::Test {

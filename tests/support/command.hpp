@@ -1,0 +1,44 @@
+// Running the `tracklab` command as a user would (through the shell, stdout and stderr together)
+// and reading what it wrote, for the tests in tests/cli.
+#pragma once
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace tracklab::test {
+
+// What a command did: its exit code (-1 if it did not exit normally) and all it printed.
+struct Result {
+  int rc = -1;
+  std::string output;  // stdout and stderr together
+};
+
+// Runs `prefix exe args` through /bin/sh and waits for it.
+inline Result run_command(const std::string& exe, const std::string& args,
+                          const std::string& prefix = "") {
+  const std::string cmd = prefix + exe + " " + args + " 2>&1";
+  Result r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  while (std::fgets(buf.data(), buf.size(), p)) r.output += buf.data();
+  const int status = pclose(p);
+  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+// The whole file, bytes as they are ("" if it cannot be read).
+inline std::string slurp(const std::filesystem::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace tracklab::test
