@@ -2,7 +2,7 @@
 # subcommand (cmd_<name>.cpp defining add_<name>_command, listed in TRACKLAB_COMMANDS).
 set(TRACKLAB_COMMANDS identify run compare sweep tune reproduce controllers plot serve)
 set(command_list "")
-set(cli_sources main.cpp options.cpp)
+set(cli_sources main.cpp options.cpp workers.cpp)
 foreach(name ${TRACKLAB_COMMANDS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_${name}.cpp)
     string(APPEND command_list "TRACKLAB_COMMAND(${name})\n")

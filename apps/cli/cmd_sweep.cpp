@@ -11,12 +11,10 @@
 
 #include "apps/cli/commands.hpp"
 #include "apps/cli/options.hpp"
+#include "apps/cli/workers.hpp"
 #include "core/format.hpp"
 #include "session/params_file.hpp"
 #include "session/sweep.hpp"
-#ifdef TRACKLAB_WITH_MPI
-#include "session/mpi_runner.hpp"
-#endif
 
 namespace tracklab::cli {
 
@@ -34,15 +32,6 @@ struct SweepArgs {
   // Which of the flags were given: over a spec file, only those override it.
   bool has_samples = false, has_seed = false;
 };
-
-// The environment says we are one of several ranks, whether or not MPI was built in.
-bool under_mpirun() {
-  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "SLURM_NTASKS"}) {
-    const char* v = std::getenv(name);
-    if (v && std::strtol(v, nullptr, 10) > 1) return true;
-  }
-  return false;
-}
 
 // An axis from a flag replaces the spec file's axis of the same key, else is added.
 template <class Axis>
@@ -100,27 +89,8 @@ std::string clock_text(double seconds) {
 
 int sweep_command(const SweepArgs& a) {
   const Interrupts interrupts;
-#ifdef TRACKLAB_WITH_MPI
-  std::unique_ptr<mpi::Session> session;  // before the runner: it must outlive rank 0's runner
-#endif
-  std::unique_ptr<PointRunner> runner;
-#ifdef TRACKLAB_WITH_MPI
-  if (under_mpirun()) {
-    session = std::make_unique<mpi::Session>();
-    if (session->rank() > 0) {
-      mpi::serve(*session, a.jobs, interrupts.token());
-      return 0;
-    }
-    // First, so that whatever is refused below still releases the other ranks.
-    runner = mpi::make_rank0_runner(*session, a.jobs);
-  }
-#else
-  if (under_mpirun())
-    throw std::runtime_error(
-        "sweep: started as one of several MPI ranks, but this tracklab was built without MPI "
-        "(install libopenmpi-dev and rebuild); every rank would run the whole sweep");
-#endif
-  if (!runner) runner = make_thread_runner(a.jobs);
+  Workers workers("sweep", a.jobs, interrupts.token());
+  if (!workers.runner()) return 0;  // a rank > 0 has served its share
   SweepSpec spec = spec_from(a);
 
   SweepOptions options;
@@ -147,8 +117,8 @@ int sweep_command(const SweepArgs& a) {
       detail += ", " + clock_text(p.elapsed_s / double(ran) * double(p.total - p.done)) + " left";
     bar.update(double(p.done), double(p.total), detail);
   };
-  const SweepResult result = run_sweep(spec, options, *runner);
-  runner.reset();  // releases the other ranks before the summary is printed
+  const SweepResult result = run_sweep(spec, options, *workers.runner());
+  workers.finish();  // releases the other ranks before the summary is printed
 
   if (!result.complete) {
     std::fprintf(stderr,

@@ -8,12 +8,10 @@
 
 #include "apps/cli/commands.hpp"
 #include "apps/cli/options.hpp"
+#include "apps/cli/workers.hpp"
 #include "core/format.hpp"
 #include "session/params_file.hpp"
 #include "session/tune.hpp"
-#ifdef TRACKLAB_WITH_MPI
-#include "session/mpi_runner.hpp"
-#endif
 
 namespace tracklab::cli {
 
@@ -31,14 +29,6 @@ struct TuneArgs {
   unsigned jobs = 0;
   bool no_plots = false, has_samples = false;
 };
-
-bool under_mpirun() {
-  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "SLURM_NTASKS"}) {
-    const char* v = std::getenv(name);
-    if (v && std::strtol(v, nullptr, 10) > 1) return true;
-  }
-  return false;
-}
 
 TuneSpec spec_from(const TuneArgs& a) {
   TuneSpec spec;
@@ -80,23 +70,8 @@ TuneSpec spec_from(const TuneArgs& a) {
 
 int tune_command(const TuneArgs& a) {
   const Interrupts interrupts;
-  std::unique_ptr<PointRunner> runner;
-#ifdef TRACKLAB_WITH_MPI
-  std::unique_ptr<mpi::Session> session;
-  if (under_mpirun()) {
-    session = std::make_unique<mpi::Session>();
-    if (session->rank() > 0) {
-      mpi::serve(*session, a.jobs, interrupts.token());
-      return 0;
-    }
-    runner = mpi::make_rank0_runner(*session, a.jobs);  // first: a refusal still frees the ranks
-  }
-#else
-  if (under_mpirun())
-    throw std::runtime_error(
-        "tune: started as one of several MPI ranks, but this tracklab was built without MPI");
-#endif
-  if (!runner) runner = make_thread_runner(a.jobs);
+  Workers workers("tune", a.jobs, interrupts.token());
+  if (!workers.runner()) return 0;  // a rank > 0 has served its share
   const TuneSpec spec = spec_from(a);
   TuneOptions options;
   options.out_dir = a.out;
@@ -109,7 +84,7 @@ int tune_command(const TuneArgs& a) {
     std::snprintf(detail, sizeof detail, "best %.6g (evaluation %zu)", best.objective, best.index);
     bar.update(static_cast<double>(e.index + 1), static_cast<double>(spec.budget), detail);
   };
-  const TuneResult r = tune(spec, options, *runner);
+  const TuneResult r = tune(spec, options, *workers.runner());
   std::printf("%s: %s, %zu evaluations of %zu scenario(s) x %zu sample(s), %s\n",
               spec.controller.c_str(), r.algorithm.c_str(), r.history.size(), spec.scenarios.size(),
               spec.samples, spec.aggregate == Aggregate::mean ? "mean" : "worst case");
