@@ -3,10 +3,12 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
+#include <string>
 
 namespace tracklab {
 namespace {
@@ -27,20 +29,41 @@ void sync_folder(const std::filesystem::path& file) {
   ::close(fd);
 }
 
+// Distinguishes the temporaries of one process (threads writing files of the same name).
+std::atomic<unsigned long> g_counter{0};
+
 }  // namespace
+
+bool is_temporary_of(const std::string& name, const std::string& target) {
+  // TARGET.<digits>-<digits>.tmp
+  const std::string prefix = target + ".", suffix = ".tmp";
+  if (name.size() <= prefix.size() + suffix.size() || name.compare(0, prefix.size(), prefix) != 0 ||
+      name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+    return false;
+  const std::string mid = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+  const auto dash = mid.find('-');
+  if (dash == std::string::npos || dash == 0 || dash + 1 == mid.size()) return false;
+  for (std::size_t i = 0; i < mid.size(); ++i)
+    if (i != dash && (mid[i] < '0' || mid[i] > '9')) return false;
+  return true;
+}
 
 AtomicFile::AtomicFile(std::filesystem::path path) : path_(std::move(path)) {
   if (path_.empty()) throw std::runtime_error("atomic file: empty path");
-  tmp_ = path_;
-  tmp_ += ".tmp";
-  fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd_ < 0) fail(tmp_, "cannot create", errno);
+  // O_EXCL fails on anything already there, a symlink included (never followed), so a name
+  // taken by someone else is simply skipped.
+  for (int attempt = 0; fd_ < 0; ++attempt) {
+    tmp_ = path_;
+    tmp_ += "." + std::to_string(::getpid()) + "-" + std::to_string(g_counter++) + ".tmp";
+    fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd_ < 0 && (errno != EEXIST || attempt >= 1000)) fail(tmp_, "cannot create", errno);
+  }
   buffer_.reserve(kBufferSize);
 }
 
 AtomicFile::~AtomicFile() {
   if (fd_ >= 0) ::close(fd_);
-  if (!committed_) ::unlink(tmp_.c_str());
+  if (!committed_ && !keep_temp_) ::unlink(tmp_.c_str());
 }
 
 void AtomicFile::write(std::string_view data) {
@@ -76,7 +99,12 @@ void AtomicFile::commit() {
   int fd = fd_;
   fd_ = -1;
   if (::close(fd) != 0) fail(tmp_, "close failed", errno);
-  if (::rename(tmp_.c_str(), path_.c_str()) != 0) fail(path_, "cannot rename into place", errno);
+  if (::rename(tmp_.c_str(), path_.c_str()) != 0) {
+    const int err = errno;
+    keep_temp_ = true;
+    throw std::runtime_error(path_.string() + ": cannot rename into place: " + std::strerror(err) +
+                             "; the data is kept in " + tmp_.string());
+  }
   committed_ = true;
   sync_folder(path_);
 }

@@ -1,5 +1,7 @@
-// Output files that are either complete or absent: written to PATH.tmp, fsync'ed, then renamed
-// over PATH, so an interrupted or failed run never leaves a file that looks complete.
+// Output files that are either complete or absent: written to a temporary PATH.<pid>-<n>.tmp of
+// its own, fsync'ed, then renamed over PATH, so an interrupted or failed run never leaves a file
+// that looks complete. The temporary name is new and created exclusively (O_EXCL): two writers of
+// one PATH never share or truncate each other's temporary, and a planted symlink is never followed.
 #pragma once
 
 #include <filesystem>
@@ -11,10 +13,15 @@ namespace tracklab {
 // Writes content to path atomically. Throws std::runtime_error naming the path on any failure.
 void write_file_atomically(const std::filesystem::path& path, std::string_view content);
 
-// Streams to PATH.tmp; commit() makes it PATH. Destroyed without commit(), it removes PATH.tmp.
+// Whether `name` is one of AtomicFile's temporaries for a file called `target` ("log.csv").
+bool is_temporary_of(const std::string& name, const std::string& target);
+
+// Streams to its temporary; commit() makes it PATH. Destroyed without commit(), it removes the
+// temporary. A failed rename keeps the temporary (the data is there) and names it in the error.
 class AtomicFile {
  public:
-  // Creates (truncates) PATH.tmp; throws naming it when it cannot (missing or unwritable folder).
+  // Creates a new temporary beside PATH; throws naming it when it cannot (missing or unwritable
+  // folder).
   explicit AtomicFile(std::filesystem::path path);
   ~AtomicFile();
   AtomicFile(const AtomicFile&) = delete;
@@ -32,6 +39,7 @@ class AtomicFile {
   int fd_ = -1;
   std::string buffer_;
   bool committed_ = false;
+  bool keep_temp_ = false;  // the rename failed: the temporary holds the only copy
 };
 
 }  // namespace tracklab

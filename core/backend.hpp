@@ -47,6 +47,8 @@ class Backend {
   virtual void advance(double period) = 0;
   // Commands zero speed and disables the motors. Idempotent; never throws.
   virtual void stop() noexcept = 0;
+  // Why stop() could not reach the robot (its link was gone); empty when it did or needs none.
+  virtual std::string stop_error() const { return {}; }
   // nullptr unless the backend knows the truth (simulation); lives as long as the backend.
   virtual const GroundTruth* ground_truth() const { return nullptr; }
 };

@@ -3,11 +3,13 @@
 #include "core/format.hpp"
 
 #include <dlfcn.h>
+#include <openssl/evp.h>
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <set>
 #include <sstream>
 #include <system_error>
@@ -51,7 +53,26 @@ struct Library {
   fs::path path;
   std::string label;  // "controller 'lacr' (/path/libtracklab_lacr.so)" for messages
   std::vector<ControllerParam> params;
+  std::string sha256;  // of the file dlopen()ed, hex; empty for an in-process table
 };
+
+// The SHA-256 of a file's bytes as 64 lowercase hex digits (OpenSSL's EVP_Digest), so a run
+// records exactly which plugin binary it ran.
+std::string sha256_of_file(const fs::path& path, const std::string& label) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  if (!in && !in.eof()) throw ControllerError(label + ": cannot read the file to hash it");
+  const std::string data = bytes.str();
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int n = 0;
+  if (EVP_Digest(data.data(), data.size(), md, &n, EVP_sha256(), nullptr) != 1)
+    throw ControllerError(label + ": SHA-256 of the file failed");
+  static const char* hex = "0123456789abcdef";
+  std::string out;
+  for (unsigned int i = 0; i < n; ++i) out += {hex[md[i] >> 4], hex[md[i] & 15]};
+  return out;
+}
 
 std::vector<ControllerParam> check_params(const tl_controller_plugin& d, const std::string& label) {
   if (d.n_params > 0 && !d.params)
@@ -112,6 +133,7 @@ Library open_library(const fs::path& path, const std::string& requested) {
     throw ControllerError(lib.label + ": cannot load: " + (e ? e : "unknown dlopen error"));
   }
   lib.handle = std::shared_ptr<void>(h, [](void* p) { dlclose(p); });
+  lib.sha256 = sha256_of_file(path, lib.label);
   auto entry = reinterpret_cast<tl_controller_entry_fn>(dlsym(h, TRACKLAB_CONTROLLER_ENTRY));
   if (!entry)
     throw ControllerError(lib.label + ": missing symbol " + quote(TRACKLAB_CONTROLLER_ENTRY) +
@@ -324,6 +346,12 @@ const fs::path& Controller::path() const {
 }
 const std::vector<ControllerParam>& Controller::params() const {
   return impl_->lib.params;
+}
+const std::string& Controller::sha256() const {
+  return impl_->lib.sha256;
+}
+std::uint32_t Controller::abi_version() const {
+  return impl_->lib.desc->abi_version;
 }
 const std::vector<double>& Controller::param_values() const {
   return impl_->values;

@@ -3,6 +3,7 @@
 // failure is a ControllerError whose message names the plugin.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -71,6 +72,10 @@ class Controller {
   const std::string& summary() const;
   const std::filesystem::path& path() const;
   const std::vector<ControllerParam>& params() const;
+  // SHA-256 of the plugin file loaded (hex); empty for from_table(). For run.yaml's provenance.
+  const std::string& sha256() const;
+  // The ABI version the plugin declares (checked equal to this host's on load).
+  std::uint32_t abi_version() const;
 
   // Values in declaration order: defaults, overridden by `values`. Throws on an unknown name, a
   // value that is not a number (or not one of the choices), or one out of range.

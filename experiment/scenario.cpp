@@ -2,6 +2,7 @@
 
 #include "core/data_path.hpp"
 #include "core/format.hpp"
+#include "core/yaml_keys.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -21,16 +22,35 @@ constexpr std::string_view kCsvPrefix = "csv:";
 constexpr const char* kDefaultUrdf = "robots/pioneer3dx/pioneer3dx.urdf";
 constexpr const char* kDefaultProfile = "robots/pioneer3dx/profile.yaml";
 
-constexpr auto kLeaves = std::to_array<std::string_view>(
-    {"robot.urdf", "robot.profile", "robot.mass_scale", "robot.inertia_scale",
-     "robot.wheel_radius_scale", "robot.payload.mass", "robot.payload.x", "robot.payload.y",
-     "robot.payload.z", "world.floor_friction", "trajectory.name", "controller.name", "T",
-     "duration", "pose_source", "initial_offset.x", "initial_offset.y", "initial_offset.theta",
-     "backend"});
-constexpr auto kSections =
-    std::to_array<std::string_view>({"robot", "robot.payload", "robot.motor", "robot.firmware",
-                                     "robot.models", "robot.models.linear", "robot.models.angular",
-                                     "world", "trajectory", "controller", "initial_offset"});
+constexpr auto kLeaves = std::to_array<std::string_view>({"robot.urdf",
+                                                          "robot.profile",
+                                                          "robot.mass_scale",
+                                                          "robot.inertia_scale",
+                                                          "robot.wheel_radius_scale",
+                                                          "robot.payload.mass",
+                                                          "robot.payload.x",
+                                                          "robot.payload.y",
+                                                          "robot.payload.z",
+                                                          "world.floor_friction",
+                                                          "trajectory.name",
+                                                          "controller.name",
+                                                          "T",
+                                                          "duration",
+                                                          "pose_source",
+                                                          "initial_offset.x",
+                                                          "initial_offset.y",
+                                                          "initial_offset.theta",
+                                                          "backend",
+                                                          "model.accel_limits",
+                                                          "model.report",
+                                                          "model.quantise",
+                                                          "model.odometry_noise",
+                                                          "model.seed",
+                                                          "model.step"});
+constexpr auto kSections = std::to_array<std::string_view>(
+    {"robot", "robot.payload", "robot.motor", "robot.firmware", "robot.models",
+     "robot.models.linear", "robot.models.angular", "world", "trajectory", "controller",
+     "initial_offset", "model"});
 // The profile's sections a robot.<section>.<key> override may name.
 constexpr auto kProfileSections =
     std::to_array<std::string_view>({"robot.motor.", "robot.firmware.", "robot.models."});
@@ -94,6 +114,7 @@ std::vector<Entry> read_file(const fs::path& file) {
   }
   std::vector<Entry> entries;
   if (root.IsNull()) return entries;  // an empty file: defaults only
+  check_unique_keys(root, file.string());
   if (!root.IsMap())
     throw std::runtime_error(file.string() + ":" + std::to_string(root.Mark().line + 1) +
                              ": expected a map of keys at the top level");
@@ -129,6 +150,12 @@ double parse_number(const Entry& e) {
   return v;
 }
 
+bool parse_bool(const Entry& e) {
+  if (e.value == "true") return true;
+  if (e.value == "false") return false;
+  fail(e, "expected true or false, got '" + e.value + "'");
+}
+
 double parse_positive(const Entry& e) {
   double v = parse_number(e);
   if (!(v > 0)) fail(e, "expected a number > 0, got '" + e.value + "'");
@@ -141,8 +168,11 @@ bool looks_non_finite(std::string s) {
   return s == "nan" || s == ".nan" || s == "inf" || s == ".inf" || s == "infinity";
 }
 
+// With project_folder, a relative path is also looked for in the shipped data (robots/, worlds/);
+// a user's own file (a csv: trajectory) is not, so a same-named shipped file is never taken for
+// a missing one of the user's.
 fs::path resolve_path(const std::string& value, const std::string& key, const std::string& origin,
-                      bool from_set, const Context& ctx) {
+                      bool from_set, const Context& ctx, bool project_folder = true) {
   fs::path p = value;
   std::vector<fs::path> candidates;
   if (p.is_absolute()) {
@@ -150,13 +180,13 @@ fs::path resolve_path(const std::string& value, const std::string& key, const st
   } else {
     if (from_set) candidates.push_back(fs::current_path() / p);
     if (!ctx.scenario_dir.empty()) candidates.push_back(ctx.scenario_dir / p);
-    candidates.push_back(ctx.repo_root / p);
+    if (project_folder || candidates.empty()) candidates.push_back(ctx.repo_root / p);
   }
   std::string looked;
   for (const fs::path& c : candidates) {
     std::error_code ec;
     if (fs::is_regular_file(c, ec)) return fs::absolute(c).lexically_normal();
-    looked += (looked.empty() ? "" : ", ") + c.string();
+    looked += (looked.empty() ? "" : ", ") + fs::absolute(c).lexically_normal().string();
   }
   fail(origin, key, "file not found: '" + value + "' (looked for " + looked + ")");
 }
@@ -222,7 +252,8 @@ bool operator==(const Scenario& a, const Scenario& b) {
          a.trajectory.name == b.trajectory.name && a.trajectory.params == b.trajectory.params &&
          a.controller.name == b.controller.name && a.controller.params == b.controller.params &&
          a.T == b.T && a.duration == b.duration && a.pose_source == b.pose_source &&
-         same_pose(a.initial_offset, b.initial_offset) && a.backend == b.backend;
+         same_pose(a.initial_offset, b.initial_offset) && a.backend == b.backend &&
+         a.model == b.model;
 }
 
 RobotProfile load_robot_profile(const Scenario& s) {
@@ -283,7 +314,7 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
     const std::string& name = traj_entry->value;
     if (name.starts_with(kCsvPrefix)) {
       fs::path csv = resolve_path(name.substr(kCsvPrefix.size()), "trajectory.name",
-                                  traj_entry->origin, traj_entry->from_set, ctx);
+                                  traj_entry->origin, traj_entry->from_set, ctx, false);
       s.trajectory.name = std::string(kCsvPrefix) + csv.string();
     } else {
       s.trajectory.name = name;
@@ -301,6 +332,7 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
     s.origins[e.key] = e.origin;
     const std::string& k = e.key;
     if (k == "trajectory.name") continue;
+    if (k.starts_with("provenance.")) continue;  // what made a run.yaml: recorded, not a setting
     if (k == "robot.urdf") {
       s.robot.urdf = resolve_path(e.value, k, e.origin, e.from_set, ctx);
     } else if (k == "robot.profile") {
@@ -359,6 +391,22 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
     } else if (k == "backend") {
       if (e.value.empty()) fail(e, "expected a backend name such as sim");
       s.backend = e.value;
+    } else if (k == "model.accel_limits") {
+      s.model.accel_limits = parse_bool(e);
+    } else if (k == "model.report") {
+      s.model.report = parse_bool(e);
+    } else if (k == "model.quantise") {
+      s.model.quantise = parse_bool(e);
+    } else if (k == "model.odometry_noise") {
+      s.model.odometry_noise = parse_number(e);
+      if (s.model.odometry_noise < 0) fail(e, "expected a number >= 0, got '" + e.value + "'");
+    } else if (k == "model.seed") {
+      const double seed = parse_number(e);
+      if (seed < 0 || seed != std::floor(seed) || seed > 9007199254740992.0)
+        fail(e, "expected a whole number >= 0, got '" + e.value + "'");
+      s.model.seed = static_cast<std::uint64_t>(seed);
+    } else if (k == "model.step") {
+      s.model.step = parse_positive(e);
     } else if (k.starts_with("controller.")) {
       std::string param = k.substr(std::string_view("controller.").size());
       if (param.find('.') != std::string::npos)
@@ -499,6 +547,17 @@ std::string to_yaml(const Scenario& s) {
   out << YAML::Key << "theta" << YAML::Value << num(s.initial_offset.theta);
   out << YAML::EndMap;
   out << YAML::Key << "backend" << YAML::Value << s.backend;
+  // The model plant's switches, where they matter: on its runs, or wherever one was set.
+  if (s.backend == "model" || !(s.model == ModelOptions{})) {
+    out << YAML::Key << "model" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "accel_limits" << YAML::Value << (s.model.accel_limits ? "true" : "false");
+    out << YAML::Key << "report" << YAML::Value << (s.model.report ? "true" : "false");
+    out << YAML::Key << "quantise" << YAML::Value << (s.model.quantise ? "true" : "false");
+    out << YAML::Key << "odometry_noise" << YAML::Value << num(s.model.odometry_noise);
+    out << YAML::Key << "seed" << YAML::Value << std::to_string(s.model.seed);
+    out << YAML::Key << "step" << YAML::Value << num(s.model.step);
+    out << YAML::EndMap;
+  }
   out << YAML::EndMap;
   if (!out.good()) throw std::runtime_error("scenario: cannot write YAML: " + out.GetLastError());
   return std::string(out.c_str()) + "\n";

@@ -11,6 +11,9 @@
 //   world.floor_friction [0.8]                        backend [sim]
 //   trajectory.name [square], trajectory.<param> (see sim/trajectory.hpp: size, speed)
 //   controller.name [lacr], controller.<param> (any name: the plugin host validates them)
+//   model.accel_limits, model.report, model.quantise [false], model.odometry_noise [0] sqrt(m),
+//     model.seed [1], model.step [0.01] s: the switches of --backend model
+//     (robot/model_backend.hpp)
 //   T [0.1] s            duration [one lap of the trajectory] s
 //   pose_source [odometry | truth]
 //   initial_offset.x, .y [0] m, .theta [0] rad: the robot's start pose relative to the first
@@ -28,6 +31,7 @@
 
 #include "core/types.hpp"
 #include "experiment/trajectory.hpp"
+#include "robot/model_backend.hpp"
 #include "robot/profile.hpp"
 
 namespace tracklab {
@@ -64,6 +68,7 @@ struct Scenario {
   PoseSource pose_source = PoseSource::odometry;
   Pose2 initial_offset;  // m, m, rad
   std::string backend = "sim";
+  ModelOptions model;  // --backend model's switches (model.*); the other backends ignore them
 
   // Where each key was set ("FILE:LINE", "--set K=V" or "default"), for later error messages.
   std::map<std::string, std::string> origins;

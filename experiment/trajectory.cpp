@@ -289,7 +289,10 @@ std::unique_ptr<Trajectory> make_trajectory(const std::string& name, const Traje
     if (!params.empty())
       throw std::runtime_error("trajectory '" + name + "': takes no parameters, got '" +
                                params.begin()->first + "'");
-    if (file.is_relative() && !base_dir.empty()) file = base_dir / file;
+    // Relative to base_dir, else to the working folder; named in full, so an error says where.
+    file =
+        std::filesystem::absolute(base_dir.empty() || file.is_absolute() ? file : base_dir / file)
+            .lexically_normal();
     return load_csv_trajectory(file);
   }
   TrajectoryParams p = builtin_defaults(name);

@@ -163,7 +163,10 @@ UrdfModel load_urdf(const std::filesystem::path& file) {
   if (!in) fail(file, "cannot open the URDF file");
   std::stringstream buf;
   buf << in.rdbuf();
-  const std::string xml = buf.str();
+  return parse_urdf(buf.str(), file);
+}
+
+UrdfModel parse_urdf(const std::string& xml, const std::filesystem::path& file) {
   check_numbers(xml, file);
 
   urdf::ModelInterfaceSharedPtr parsed;
@@ -181,7 +184,31 @@ UrdfModel load_urdf(const std::filesystem::path& file) {
     messages = capture.messages;
   }
   if (!parsed) fail(file, "not a valid URDF: " + (messages.empty() ? "urdfdom failed" : messages));
+  // A closed chain makes urdfdom's links own each other (child_links are shared pointers), a
+  // cycle that would never be freed (found by tests/physics/urdf_fuzz): cut them on the way out.
+  struct CutCycles {
+    urdf::ModelInterface& m;
+    ~CutCycles() {
+      for (auto& [name, link] : m.links_)
+        if (link) link->child_links.clear();
+    }
+  } cut{*parsed};
   if (!parsed->getRoot()) fail(file, "URDF has no root link");
+  // urdfdom links a child to every joint that names it, keeping the last as its parent: a link
+  // with two parents would be walked (and built) once per parent. Only trees are accepted.
+  std::map<std::string, const urdf::Joint*> parent_of;  // child link -> first joint into it
+  for (const auto& [name, joint] : parsed->joints_) {
+    if (!joint) continue;
+    const auto [it, fresh] = parent_of.emplace(joint->child_link_name, joint.get());
+    if (!fresh)
+      fail(file, "link '" + joint->child_link_name + "' has two parents: joint '" +
+                     it->second->name + "' (from '" + it->second->parent_link_name +
+                     "') and joint '" + joint->name + "' (from '" + joint->parent_link_name +
+                     "'); closed chains are not supported, the URDF must be a tree");
+    if (joint->child_link_name == joint->parent_link_name)
+      fail(file, "joint '" + joint->name + "' joins link '" + joint->parent_link_name +
+                     "' to itself; the URDF must be a tree");
+  }
 
   UrdfModel model;
   model.name = parsed->getName();
@@ -190,9 +217,14 @@ UrdfModel load_urdf(const std::filesystem::path& file) {
   // Depth-first from the root so every parent precedes its children (deterministic: urdfdom keeps
   // children in name order).
   std::vector<std::pair<urdf::LinkConstSharedPtr, int>> stack{{parsed->getRoot(), -1}};
+  std::set<std::string> visited;  // each link once, whatever urdfdom's tree says
   while (!stack.empty()) {
     auto [link, parent_joint] = stack.back();
     stack.pop_back();
+    if (!visited.insert(link->name).second)
+      fail(file, "link '" + link->name + "' is reached twice (through joint '" +
+                     (parent_joint >= 0 ? model.joints[parent_joint].name : std::string("?")) +
+                     "'); closed chains are not supported, the URDF must be a tree");
     const int index = static_cast<int>(model.links.size());
     UrdfLink out;
     out.name = link->name;
@@ -286,6 +318,18 @@ UrdfModel load_urdf(const std::filesystem::path& file) {
       stack.emplace_back(child, jindex);
     }
   }
+  // A loop of links with no way back to the root (A -> B -> A) has no parentless link, so
+  // urdfdom does not see a second root; it would be silently left out.
+  for (const auto& [name, link] : parsed->links_)
+    if (!visited.count(name)) {
+      const auto it = parent_of.find(name);
+      fail(file, "link '" + name + "' is not in the tree of the root link '" +
+                     parsed->getRoot()->name + "'" +
+                     (it != parent_of.end()
+                          ? " (its joint '" + it->second->name + "' is part of a closed chain)"
+                          : std::string()) +
+                     "; the URDF must be one tree");
+    }
   for (size_t l = 0; l < model.links.size(); ++l)
     if (model.links[l].parent_joint >= 0)
       model.joints[model.links[l].parent_joint].child = static_cast<int>(l);

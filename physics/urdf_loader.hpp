@@ -1,6 +1,7 @@
 // URDF -> Bullet: parses a URDF with urdfdom into a validated description (UrdfModel), and
 // instantiates it in a World as a Featherstone btMultiBody (UrdfMultiBody). Any tree-shaped URDF
-// with fixed, continuous, revolute and prismatic joints and box/cylinder/sphere collisions.
+// with fixed, continuous, revolute and prismatic joints and box/cylinder/sphere collisions; a
+// closed chain (a link with two parents) is refused, since a tree walk would load it twice.
 #pragma once
 
 #include <filesystem>
@@ -71,8 +72,11 @@ struct UrdfModel {
 };
 
 // Parses and validates; throws std::runtime_error "FILE: ..." (urdfdom's own message on a parse
-// error; link or joint name on bad mass, inertia, geometry, limits or a non-finite number).
+// error; link or joint name on bad mass, inertia, geometry, limits or a non-finite number; both
+// joints of a link with two parents, the links of a closed chain off the root's tree).
 UrdfModel load_urdf(const std::filesystem::path& file);
+// The same on URDF text; `file` names it in errors and becomes UrdfModel::file (the fuzz entry).
+UrdfModel parse_urdf(const std::string& xml, const std::filesystem::path& file);
 
 // Robot-to-robot variation of a body's inertial properties, applied to a loaded model.
 struct BodyVariation {

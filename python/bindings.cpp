@@ -409,7 +409,11 @@ PYBIND11_MODULE(_core, m) {
 
   py::class_<BackendOptions>(m, "BackendOptions")
       .def(py::init([](const std::string& serial, const std::string& connect, bool dry_run) {
-             return BackendOptions{serial, connect, dry_run};
+             BackendOptions o;
+             o.serial = serial;
+             o.connect = connect;
+             o.dry_run = dry_run;
+             return o;
            }),
            "serial"_a = "", "connect"_a = "", "dry_run"_a = false);
   py::class_<RecordingOptions>(m, "RecordingOptions")

@@ -7,6 +7,7 @@
 #include <array>
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -14,9 +15,11 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
+#include "core/yaml_keys.hpp"
 #include "render/renderer.hpp"
 
 namespace tracklab::render {
@@ -103,14 +106,35 @@ void range(const std::vector<Series>& series, const std::vector<double>* extra, 
   lo -= pad, hi += pad;
 }
 
-// Draws the finite stretches of a series (NaN splits the line).
+// Draws the finite stretches of a series (NaN splits the line), each decimated to the pixels
+// of the page: a 30-minute run would otherwise put every one of its 18000 samples (and, dashed,
+// every dash along their jitter) into the SVG.
 void plot_line(const std::vector<double>& x, const std::vector<double>& y, int color, int style) {
   plcol0(color);
   pllsty(style);
   plwidth(2.0);
+  PLFLT wx0 = 0, wx1 = 1, wy0 = 0, wy1 = 1;
+  plgvpw(&wx0, &wx1, &wy0, &wy1);  // the current panel's window, in data units
+  PLFLT xp = 0, yp = 0;
+  PLINT page_w = 0, page_h = 0, xoff = 0, yoff = 0;
+  plgpage(&xp, &yp, &page_w, &page_h, &xoff, &yoff);  // pixels: a panel has no more than these
+  // A dashed line is drawn dash by dash (one SVG element each), so its cost is its length: over a
+  // dense band of samples, a column per 4 px (about a dash) still shows the band and its peaks.
+  const int px = style == 1 ? 1 : 4;
+  const int columns = std::max<int>(100, page_w / px), rows = std::max<int>(100, page_h / px);
   std::vector<double> xs, ys;
+  auto draw = [](const PlotLine& l) {
+    if (l.x.size() > 1) plline(PLINT(l.x.size()), l.x.data(), l.y.data());
+  };
   auto flush = [&] {
-    if (xs.size() > 1) plline(PLINT(xs.size()), xs.data(), ys.data());
+    if (xs.size() > 1) {
+      PlotLine l{std::move(xs), std::move(ys)};
+      if (std::is_sorted(l.x.begin(), l.x.end())) {
+        draw(decimate_series(l, wx0, wx1, columns));
+      } else {
+        for (const PlotLine& part : decimate_path(l, wx0, wx1, wy0, wy1, columns, rows)) draw(part);
+      }
+    }
     xs.clear(), ys.clear();
   };
   for (std::size_t i = 0; i < std::min(x.size(), y.size()); ++i) {
@@ -124,6 +148,75 @@ void plot_line(const std::vector<double>& x, const std::vector<double>& y, int c
   pllsty(1);
   plwidth(1.0);
 }
+
+}  // namespace
+
+PlotLine decimate_series(const PlotLine& line, double x0, double x1, int columns) {
+  const std::size_t n = std::min(line.x.size(), line.y.size());
+  if (n <= 4 || columns < 1 || !(x1 > x0)) return line;
+  PlotLine out;
+  const double scale = columns / (x1 - x0);
+  auto column = [&](double x) {
+    return static_cast<long>(std::clamp(std::floor((x - x0) * scale), -1.0, double(columns)));
+  };
+  std::size_t begin = 0;
+  while (begin < n) {
+    const long c = column(line.x[begin]);
+    std::size_t end = begin, lo = begin, hi = begin;
+    while (end < n && column(line.x[end]) == c) {
+      if (line.y[end] < line.y[lo]) lo = end;
+      if (line.y[end] > line.y[hi]) hi = end;
+      ++end;
+    }
+    // first, lowest, highest, last: in index order, each once.
+    std::size_t keep[4] = {begin, std::min(lo, hi), std::max(lo, hi), end - 1};
+    for (int k = 0; k < 4; ++k) {
+      if (k > 0 && keep[k] == keep[k - 1]) continue;
+      out.x.push_back(line.x[keep[k]]);
+      out.y.push_back(line.y[keep[k]]);
+    }
+    begin = end;
+  }
+  return out;
+}
+
+std::vector<PlotLine> decimate_path(const PlotLine& line, double x0, double x1, double y0,
+                                    double y1, int columns, int rows) {
+  const std::size_t n = std::min(line.x.size(), line.y.size());
+  if (n <= 2 || columns < 1 || rows < 1 || !(x1 > x0) || !(y1 > y0)) return {line};
+  const double sx = columns / (x1 - x0), sy = rows / (y1 - y0);
+  auto cell = [&](std::size_t i) {
+    const auto cx = static_cast<std::int64_t>(std::floor((line.x[i] - x0) * sx));
+    const auto cy = static_cast<std::int64_t>(std::floor((line.y[i] - y0) * sy));
+    return std::pair{cx, cy};
+  };
+  std::set<std::pair<std::pair<std::int64_t, std::int64_t>, std::pair<std::int64_t, std::int64_t>>>
+      drawn;  // steps between pixels already in the figure
+  std::vector<PlotLine> out(1);
+  auto add = [&](std::size_t i) {
+    out.back().x.push_back(line.x[i]);
+    out.back().y.push_back(line.y[i]);
+  };
+  add(0);
+  auto last = cell(0);
+  for (std::size_t i = 1; i < n; ++i) {
+    const auto c = cell(i);
+    if (c == last && i + 1 < n) continue;  // within the same pixel as the last point kept
+    if (c != last && !drawn.insert({std::min(last, c), std::max(last, c)}).second) {
+      // Already drawn: end this polyline here, start the next one at this point.
+      if (out.back().x.size() > 1) out.emplace_back();
+      out.back().x.assign(1, line.x[i]);
+      out.back().y.assign(1, line.y[i]);
+    } else {
+      add(i);
+    }
+    last = c;
+  }
+  std::erase_if(out, [](const PlotLine& l) { return l.x.size() < 2; });
+  return out;
+}
+
+namespace {
 
 void legend(const std::vector<Series>& series) {
   const int n = int(series.size());
@@ -224,6 +317,7 @@ std::string run_label(const std::filesystem::path& dir) {
   if (std::filesystem::exists(yaml, ec)) {
     try {
       const YAML::Node root = YAML::LoadFile(yaml.string());
+      check_unique_keys(root, yaml.string());
       if (root["controller"] && root["controller"]["name"]) {
         return root["controller"]["name"].as<std::string>();
       }

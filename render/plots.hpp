@@ -26,8 +26,26 @@ struct PlotOptions {
   int width = 1200, height = 800;  // PNG pixels (SVG uses the same page size)
 };
 
+// A polyline: x and y of its points.
+struct PlotLine {
+  std::vector<double> x, y;
+};
+
+// What a time series can show across `columns` pixel columns of [x0, x1]: per column its first,
+// lowest, highest and last point, in their order (x ascending). At most 4 points a column
+// whatever the length of the run, and every peak and trough is kept.
+PlotLine decimate_series(const PlotLine& line, double x0, double x1, int columns);
+
+// What a path (x not ordered: the XY plane) can show on a columns x rows pixel grid over
+// [x0, x1] x [y0, y1]: a point only when it enters another pixel than the last kept one, and a
+// step between two pixels only the first time it is drawn (a path retracing its laps adds
+// nothing). Split into polylines where a retraced step is left out.
+std::vector<PlotLine> decimate_path(const PlotLine& line, double x0, double x1, double y0,
+                                    double y1, int columns, int rows);
+
 // Writes xy.{png,svg} (path against the reference), speeds.{png,svg} (v, w against v_ref,
-// w_ref) and errors.{png,svg} (e_x, e_y, |e| against time) into out_dir, one curve per run.
+// w_ref) and errors.{png,svg} (e_x, e_y, |e| against time) into out_dir, one curve per run,
+// each decimated to what the figure's pixels can show (decimate_series, decimate_path).
 // Errors use ground truth when a run has it. Returns the files written; throws
 // std::runtime_error if out_dir cannot be written or runs is empty.
 std::vector<std::filesystem::path> write_figures(const std::vector<RunLog>& runs,

@@ -74,5 +74,15 @@ void check_writable(const std::filesystem::path& file);
 void write_png(const Image& image, const std::filesystem::path& file);
 // Reads a PNG into RGBA (for tests and tools). Throws std::runtime_error naming the file.
 Image read_png(const std::filesystem::path& file);
+// Writes image as a baseline JPEG (libjpeg, quality 0-100, alpha dropped). Throws naming the file.
+void write_jpeg(const Image& image, const std::filesystem::path& file, int quality = 90);
+// Reads a JPEG into RGBA, alpha 255 (for tests and tools). Throws naming the file.
+Image read_jpeg(const std::filesystem::path& file);
+// The image format a snapshot file name asks for, by extension (case-insensitive): "png" for
+// .png, "jpeg" for .jpg/.jpeg. Throws std::runtime_error naming the file and the extensions
+// understood for any other.
+std::string image_format_for(const std::filesystem::path& file);
+// write_png or write_jpeg, as image_format_for(file) says.
+void write_image(const Image& image, const std::filesystem::path& file);
 
 }  // namespace tracklab::render

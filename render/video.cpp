@@ -355,4 +355,8 @@ std::int64_t Recorder::frames() const {
   return impl_->submitted;
 }
 
+std::string ffmpeg_version() {
+  return av_version_info();
+}
+
 }  // namespace tracklab::render

@@ -79,4 +79,7 @@ class Recorder {
   std::unique_ptr<Impl> impl_;
 };
 
+// The FFmpeg libraries' version string (av_version_info), for a report's versions line.
+std::string ffmpeg_version();
+
 }  // namespace tracklab::render

@@ -1,6 +1,7 @@
 #include "robot/profile.hpp"
 
 #include "core/format.hpp"
+#include "core/yaml_keys.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -68,6 +69,11 @@ class MapReader {
     return v;
   }
 
+  // Throws naming the file, the line of `key` (already read) and its path.
+  [[noreturn]] void fail_key(const std::string& key, const std::string& what) const {
+    fail(node_[key], join(key), what);
+  }
+
   // Throws on the first key that no one asked for.
   void finish() const {
     for (auto it = node_.begin(); it != node_.end(); ++it) {
@@ -102,72 +108,120 @@ class MapReader {
   std::set<std::string> used_;
 };
 
-// Every numeric key of a profile: its section, name, range and unit, and where it lives. The one
-// list both load_profile and set_profile_number read, so an override is checked as a file is.
+// Every numeric key of a profile: its section, name, sign rule, plausible range and unit, and
+// where it lives. The one list both load_profile and set_profile_number read, so an override is
+// checked as a file is. The ranges are wide (any wheeled robot from a toy to a warehouse cart
+// fits) but finite: a value outside one is a typo or a unit slip, and would run with nonsense
+// results (1e30 encoder ticks make every tick count overflow), so it is refused.
 struct NumberKey {
   const char* section;  // "motor", "firmware", "models.linear", "models.angular"
   const char* key;
   Range range;
+  double lo, hi;  // plausible values, inclusive, in `unit`
   const char* unit;
   double& (*ref)(RobotProfile&);
 };
 
-#define TRACKLAB_KEY(section, member, key, range, unit)                            \
-  NumberKey {                                                                      \
-    section, key, range, unit, [](RobotProfile& p) -> double& { return p.member; } \
+#define TRACKLAB_KEY(section, member, key, range, lo, hi, unit)                            \
+  NumberKey {                                                                              \
+    section, key, range, lo, hi, unit, [](RobotProfile& p) -> double& { return p.member; } \
   }
 
 const std::vector<NumberKey>& number_keys() {
   static const std::vector<NumberKey> keys = {
-      TRACKLAB_KEY("motor", motor.battery_voltage, "battery_voltage", Range::positive, "V"),
-      TRACKLAB_KEY("motor", motor.resistance, "resistance", Range::positive, "ohm"),
-      TRACKLAB_KEY("motor", motor.torque_constant, "torque_constant", Range::positive, "N m/A"),
-      TRACKLAB_KEY("motor", motor.gear_ratio, "gear_ratio", Range::positive,
+      // Mobile-robot packs run from a 1-cell 3.7 V to 80 V industrial ones.
+      TRACKLAB_KEY("motor", motor.battery_voltage, "battery_voltage", Range::positive, 1, 100, "V"),
+      // Small DC windings: from milliohms (large motors) to tens of ohms (micro motors).
+      TRACKLAB_KEY("motor", motor.resistance, "resistance", Range::positive, 1e-3, 100, "ohm"),
+      // Micro motors ~1e-3 N m/A, large traction motors ~1 N m/A.
+      TRACKLAB_KEY("motor", motor.torque_constant, "torque_constant", Range::positive, 1e-4, 10,
+                   "N m/A"),
+      // Direct drive (1) to a multi-stage reduction; a step-up gearbox would not drive a wheel.
+      TRACKLAB_KEY("motor", motor.gear_ratio, "gear_ratio", Range::positive, 1, 1000,
                    "motor turns per wheel turn"),
-      TRACKLAB_KEY("motor", motor.gear_efficiency, "gear_efficiency", Range::unit_interval,
+      TRACKLAB_KEY("motor", motor.gear_efficiency, "gear_efficiency", Range::unit_interval, 0, 1,
                    "fraction"),
-      TRACKLAB_KEY("motor", motor.current_limit, "current_limit", Range::positive, "A"),
-      TRACKLAB_KEY("motor", motor.rotor_inertia, "rotor_inertia", Range::non_negative, "kg m^2"),
-      TRACKLAB_KEY("motor", motor.viscous_friction, "viscous_friction", Range::non_negative,
+      // Drive electronics limit at a few A (hobby) to hundreds of A (carts).
+      TRACKLAB_KEY("motor", motor.current_limit, "current_limit", Range::positive, 1e-3, 1000, "A"),
+      // A motor rotor, not a flywheel: the 9236 frame is 7e-6 kg m^2; 0.1 is a large servo motor.
+      TRACKLAB_KEY("motor", motor.rotor_inertia, "rotor_inertia", Range::non_negative, 0, 0.1,
+                   "kg m^2"),
+      // Bearing and gearbox drag at the wheel; 100 N m s/rad would stall any motor here.
+      TRACKLAB_KEY("motor", motor.viscous_friction, "viscous_friction", Range::non_negative, 0, 100,
                    "N m s/rad"),
+      // Wheels from 5 mm (micro robots) to 2 m.
       TRACKLAB_KEY("firmware", firmware.wheel_radius_left, "wheel_radius_left", Range::positive,
-                   "m"),
+                   0.005, 2, "m"),
       TRACKLAB_KEY("firmware", firmware.wheel_radius_right, "wheel_radius_right", Range::positive,
-                   "m"),
-      TRACKLAB_KEY("firmware", firmware.wheel_separation, "wheel_separation", Range::positive, "m"),
+                   0.005, 2, "m"),
+      // Track width from 1 cm to 10 m.
+      TRACKLAB_KEY("firmware", firmware.wheel_separation, "wheel_separation", Range::positive, 0.01,
+                   10, "m"),
+      // At least one tick per turn; 1e8 is a 24-bit encoder behind a 6:1 gear, below 1e-7 m of rim
+      // per tick; beyond it the counts lose integer precision within a run.
       TRACKLAB_KEY("firmware", firmware.encoder_ticks_per_rev, "encoder_ticks_per_rev",
-                   Range::positive, "ticks/rev"),
-      TRACKLAB_KEY("firmware", firmware.servo_rate, "servo_rate", Range::positive, "Hz"),
-      TRACKLAB_KEY("firmware", firmware.kp, "kp", Range::non_negative, "duty per m/s"),
-      TRACKLAB_KEY("firmware", firmware.ki, "ki", Range::non_negative, "duty per m"),
-      TRACKLAB_KEY("firmware", firmware.kd, "kd", Range::non_negative, "duty per m/s^2"),
-      TRACKLAB_KEY("firmware", firmware.max_duty, "max_duty", Range::unit_interval,
+                   Range::positive, 1, 1e8, "ticks/rev"),
+      // Motor-control loops run at 10 Hz (hobby) to 100 kHz (FOC drives).
+      TRACKLAB_KEY("firmware", firmware.servo_rate, "servo_rate", Range::positive, 10, 1e5, "Hz"),
+      // Wheel PID gains in duty per rim-speed error: 1e4 saturates the PWM on 0.1 mm/s of error.
+      TRACKLAB_KEY("firmware", firmware.kp, "kp", Range::non_negative, 0, 1e4, "duty per m/s"),
+      TRACKLAB_KEY("firmware", firmware.ki, "ki", Range::non_negative, 0, 1e5, "duty per m"),
+      TRACKLAB_KEY("firmware", firmware.kd, "kd", Range::non_negative, 0, 1e3, "duty per m/s^2"),
+      TRACKLAB_KEY("firmware", firmware.max_duty, "max_duty", Range::unit_interval, 0, 1,
                    "fraction of full PWM"),
-      TRACKLAB_KEY("firmware", firmware.trans_accel, "trans_accel", Range::positive, "m/s^2"),
-      TRACKLAB_KEY("firmware", firmware.trans_decel, "trans_decel", Range::positive, "m/s^2"),
-      TRACKLAB_KEY("firmware", firmware.rot_accel, "rot_accel", Range::positive, "rad/s^2"),
-      TRACKLAB_KEY("firmware", firmware.rot_decel, "rot_decel", Range::positive, "rad/s^2"),
-      TRACKLAB_KEY("firmware", firmware.trans_vel_max, "trans_vel_max", Range::positive, "m/s"),
-      TRACKLAB_KEY("firmware", firmware.rot_vel_max, "rot_vel_max", Range::positive, "rad/s"),
-      TRACKLAB_KEY("firmware", firmware.trans_vel_top, "trans_vel_top", Range::positive, "m/s"),
-      TRACKLAB_KEY("firmware", firmware.rot_vel_top, "rot_vel_top", Range::positive, "rad/s"),
-      TRACKLAB_KEY("firmware", firmware.trans_latency, "trans_latency", Range::non_negative, "s"),
-      TRACKLAB_KEY("firmware", firmware.rot_latency, "rot_latency", Range::non_negative, "s"),
-      TRACKLAB_KEY("firmware", firmware.report_period, "report_period", Range::positive, "s"),
-      TRACKLAB_KEY("firmware", firmware.watchdog_timeout, "watchdog_timeout", Range::positive, "s"),
-      TRACKLAB_KEY("firmware", firmware.stall_duty, "stall_duty", Range::unit_interval,
+      // Profile accelerations: 100 m/s^2 (10 g) is far beyond what tyre friction can transmit.
+      TRACKLAB_KEY("firmware", firmware.trans_accel, "trans_accel", Range::positive, 1e-3, 100,
+                   "m/s^2"),
+      TRACKLAB_KEY("firmware", firmware.trans_decel, "trans_decel", Range::positive, 1e-3, 100,
+                   "m/s^2"),
+      TRACKLAB_KEY("firmware", firmware.rot_accel, "rot_accel", Range::positive, 1e-3, 1000,
+                   "rad/s^2"),
+      TRACKLAB_KEY("firmware", firmware.rot_decel, "rot_decel", Range::positive, 1e-3, 1000,
+                   "rad/s^2"),
+      // Ground robots: 20 m/s is 72 km/h; 100 rad/s spins a 0.3 m track at 15 m/s rim speed.
+      TRACKLAB_KEY("firmware", firmware.trans_vel_max, "trans_vel_max", Range::positive, 1e-3, 20,
+                   "m/s"),
+      TRACKLAB_KEY("firmware", firmware.rot_vel_max, "rot_vel_max", Range::positive, 1e-3, 100,
+                   "rad/s"),
+      TRACKLAB_KEY("firmware", firmware.trans_vel_top, "trans_vel_top", Range::positive, 1e-3, 20,
+                   "m/s"),
+      TRACKLAB_KEY("firmware", firmware.rot_vel_top, "rot_vel_top", Range::positive, 1e-3, 100,
+                   "rad/s"),
+      // Command latency: milliseconds (serial) to seconds (a congested radio link); 10 s is lost.
+      TRACKLAB_KEY("firmware", firmware.trans_latency, "trans_latency", Range::non_negative, 0, 10,
+                   "s"),
+      TRACKLAB_KEY("firmware", firmware.rot_latency, "rot_latency", Range::non_negative, 0, 10,
+                   "s"),
+      // Motor reports every millisecond to every few seconds (ARCOS: 0.1 s).
+      TRACKLAB_KEY("firmware", firmware.report_period, "report_period", Range::positive, 1e-3, 10,
+                   "s"),
+      // Watchdogs from a report period to an hour.
+      TRACKLAB_KEY("firmware", firmware.watchdog_timeout, "watchdog_timeout", Range::positive, 1e-3,
+                   3600, "s"),
+      TRACKLAB_KEY("firmware", firmware.stall_duty, "stall_duty", Range::unit_interval, 0, 1,
                    "fraction of full PWM"),
-      TRACKLAB_KEY("firmware", firmware.stall_time, "stall_time", Range::positive, "s"),
-      TRACKLAB_KEY("firmware", firmware.stall_speed, "stall_speed", Range::positive, "m/s"),
-      TRACKLAB_KEY("models.linear", linear.k, "k", Range::positive, "1, speed per commanded speed"),
-      TRACKLAB_KEY("models.linear", linear.tau, "tau", Range::positive, "s"),
-      TRACKLAB_KEY("models.linear", linear.t0, "t0", Range::non_negative, "s"),
-      TRACKLAB_KEY("models.angular", angular.k, "k", Range::positive,
+      TRACKLAB_KEY("firmware", firmware.stall_time, "stall_time", Range::positive, 1e-3, 3600, "s"),
+      TRACKLAB_KEY("firmware", firmware.stall_speed, "stall_speed", Range::positive, 1e-6, 10,
+                   "m/s"),
+      // FOPDT models of a speed loop: gain near 1 (0.01-100 covers any miscalibration), time
+      // constant and dead time under 100 s (a loop that slow is not a speed loop).
+      TRACKLAB_KEY("models.linear", linear.k, "k", Range::positive, 0.01, 100,
                    "1, speed per commanded speed"),
-      TRACKLAB_KEY("models.angular", angular.tau, "tau", Range::positive, "s"),
-      TRACKLAB_KEY("models.angular", angular.t0, "t0", Range::non_negative, "s"),
+      TRACKLAB_KEY("models.linear", linear.tau, "tau", Range::positive, 1e-6, 100, "s"),
+      TRACKLAB_KEY("models.linear", linear.t0, "t0", Range::non_negative, 0, 100, "s"),
+      TRACKLAB_KEY("models.angular", angular.k, "k", Range::positive, 0.01, 100,
+                   "1, speed per commanded speed"),
+      TRACKLAB_KEY("models.angular", angular.tau, "tau", Range::positive, 1e-6, 100, "s"),
+      TRACKLAB_KEY("models.angular", angular.t0, "t0", Range::non_negative, 0, 100, "s"),
   };
   return keys;
+}
+
+// What a value outside the key's plausible range should have been, or "" if inside.
+std::string plausibility(double v, const NumberKey& k) {
+  if (v >= k.lo && v <= k.hi) return {};
+  return "expected a value in the plausible range [" + format_number(k.lo) + ", " +
+         format_number(k.hi) + "] " + k.unit + ", got " + format_number(v);
 }
 
 #undef TRACKLAB_KEY
@@ -175,7 +229,11 @@ const std::vector<NumberKey>& number_keys() {
 // Reads every numeric key of one section from its map, then refuses any key left over.
 void read_section(MapReader m, const std::string& section, RobotProfile& p) {
   for (const NumberKey& k : number_keys())
-    if (section == k.section) k.ref(p) = m.number(k.key, k.range, k.unit);
+    if (section == k.section) {
+      const double v = m.number(k.key, k.range, k.unit);
+      if (const std::string why = plausibility(v, k); !why.empty()) m.fail_key(k.key, why);
+      k.ref(p) = v;
+    }
   m.finish();
 }
 
@@ -242,6 +300,7 @@ void set_profile_number(RobotProfile& p, const std::string& path, double value) 
       if (!std::isfinite(value)) bad("expected a finite number (" + std::string(k.unit) + ")");
       if (const char* want = range_violation(value, k.range))
         bad(std::string("expected ") + want + " (" + k.unit + "), got " + format_number(value));
+      if (const std::string why = plausibility(value, k); !why.empty()) bad(why);
       k.ref(p) = value;
       if (&k.ref(p) == &p.motor.battery_voltage) p.firmware.battery_voltage = value;
       return;
@@ -272,6 +331,7 @@ RobotProfile load_profile(const std::filesystem::path& file) {
     throw std::runtime_error(os.str());
   }
   if (!root.IsDefined() || root.IsNull()) throw std::runtime_error(name + ": empty robot profile");
+  check_unique_keys(root, name);
 
   RobotProfile p;
   p.file = file;

@@ -4,10 +4,12 @@
 #include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "hardware/arcos/arcos_backend.hpp"
 #include "physics/sim_backend.hpp"
+#include "robot/model_backend.hpp"
 
 namespace tracklab::session {
 
@@ -26,6 +28,24 @@ std::unique_ptr<Backend> make_backend(const Scenario& s, const Pose2& start_pose
     sim.robot.wheel_radius_scale = s.robot.wheel_radius_scale;
     return std::make_unique<SimBackend>(load_robot_profile(s), sim);
   }
+  if (s.backend == "model") {
+    if (!options.serial.empty() || !options.connect.empty() || options.dry_run)
+      throw std::runtime_error("--serial, --connect and --dry-run are for --backend arcos");
+    // The paper's plant: the robot's FOPDT models (the profile's, or --models FILE's) as the
+    // robot itself. Body keys (masses, payload, wheel radius) have no meaning for it.
+    for (const std::string& k : robot_variation_keys(s))
+      if (!k.starts_with("robot.models.") && !k.starts_with("robot.firmware."))
+        throw std::runtime_error(s.origin(k) + ": " + k +
+                                 ": the model backend has no body to vary (it takes "
+                                 "robot.models.* and robot.firmware.*); use --backend sim");
+    RobotProfile profile = load_robot_profile(s);
+    std::tie(profile.linear, profile.angular) = load_models(s, options.models);
+    try {
+      return std::make_unique<ModelBackend>(profile, s.model, start_pose);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(e.what());
+    }
+  }
   if (s.backend == "arcos") {
     // A real robot is what it is: a scenario that changes it cannot be run on one.
     if (const std::vector<std::string> keys = robot_variation_keys(s); !keys.empty()) {
@@ -38,10 +58,12 @@ std::unique_ptr<Backend> make_backend(const Scenario& s, const Pose2& start_pose
     arcos::ArcosOptions arcos;
     if (!options.connect.empty()) arcos.connect = options.connect;
     arcos.serial = options.serial;
+    arcos.lockstep = options.lockstep;
     arcos.dry_run = options.dry_run;
     return std::make_unique<arcos::ArcosBackend>(arcos);
   }
-  throw std::runtime_error("backend: unknown backend '" + s.backend + "' (expected sim or arcos)");
+  throw std::runtime_error("backend: unknown backend '" + s.backend +
+                           "' (expected sim, model or arcos)");
 }
 
 void check_period(Backend& backend, double T) {

@@ -1,5 +1,6 @@
-// Backends by name: `sim` (the Bullet Pioneer) and `arcos` (a real robot, or anything speaking
-// ARCOS, over serial or TCP). The one place the app picks an implementation of Backend.
+// Backends by name: `sim` (the Bullet Pioneer), `model` (the paper's FOPDT plant) and `arcos` (a
+// real robot, or anything speaking ARCOS, over serial or TCP). The one place the app picks an
+// implementation of Backend.
 #pragma once
 
 #include <memory>

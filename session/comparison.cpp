@@ -7,6 +7,7 @@
 
 #include "core/atomic_file.hpp"
 #include "core/format.hpp"
+#include "session/run_notes.hpp"
 
 namespace tracklab::session {
 
@@ -90,7 +91,7 @@ Comparison run_comparison(const std::string& title, const Scenario& base,
   std::vector<PreparedRun> prepared;
   prepared.reserve(controllers.size());
   std::vector<fs::path> dirs;
-  if (base.backend != "sim")
+  if (base.backend != "sim" && base.backend != "model")
     throw std::runtime_error(
         "backend: compare races its controllers side by side in simulation; "
         "run them one at a time on '" +
@@ -104,6 +105,9 @@ Comparison run_comparison(const std::string& title, const Scenario& base,
       for (const auto& [k, v] : own->second) s.controller.params[k] = v;
     // A --set controller.k_x=... goes to every plugin that declares k_x.
     prepared.push_back(prepare_run(s, models, {}, true, factory));
+    for (const std::string& w : run_warnings(prepared.back()))
+      if (std::find(c.warnings.begin(), c.warnings.end(), w) == c.warnings.end())
+        c.warnings.push_back(w);
     for (const auto& p : prepared.back().controller->params())
       if (declared.count(p.name)) declared[p.name] = true;
     // A controller given by path gets its folder by file stem.
@@ -119,7 +123,7 @@ Comparison run_comparison(const std::string& title, const Scenario& base,
                                ": no controller of the comparison takes it");
   std::vector<PreparedRun*> runs;
   for (auto& p : prepared) runs.push_back(&p);
-  prepare_output_dir(out_dir);
+  const FolderLock lock = prepare_output_dir(out_dir);  // through the tables and figures
   Recording recording(recording_options, runs);
   std::vector<RunOutcome> outcomes = execute_runs(runs, dirs, &recording, control);
   recording.finish();

@@ -22,8 +22,9 @@ struct ComparisonColumn {
 struct Comparison {
   std::string title;
   std::vector<ComparisonColumn> columns;
-  std::vector<std::string> files;  // the video and the figures written for it
-  bool complete() const;           // every run ran to its end
+  std::vector<std::string> files;     // the video and the figures written for it
+  std::vector<std::string> warnings;  // run_warnings() of its runs, each once
+  bool complete() const;              // every run ran to its end
 };
 
 // Runs `base` with controller.name set to each of `controllers` into out_dir/<controller>/,

@@ -1,4 +1,5 @@
 #include "session/params_file.hpp"
+#include "core/yaml_keys.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -43,6 +44,7 @@ ParamsFile load_params_file(const std::filesystem::path& file) {
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(file.string() + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
+  check_unique_keys(root, file.string());
   if (!root.IsMap())
     throw std::runtime_error(file.string() +
                              ": expected a map of controller.<param>: value (a tuned.yaml)");

@@ -45,7 +45,7 @@ std::pair<int, int> parse_resolution(const std::string& text) {
 Snapshot parse_snapshot(const std::string& text) {
   const auto colon = text.find(':');
   if (colon == std::string::npos || colon + 1 >= text.size())
-    throw std::runtime_error("--snapshot: expected T:FILE.png, got '" + text + "'");
+    throw std::runtime_error("--snapshot: expected T:FILE.png or T:FILE.jpg, got '" + text + "'");
   std::size_t used = 0;
   double t = -1;
   try {
@@ -126,7 +126,7 @@ struct Recording::Impl {
     for (Snapshot& s : snapshots) {
       if (s.done || t + 1e-9 < s.t) continue;
       for (std::size_t i = 0; i < sims.size(); ++i) update_robot(i);
-      render::write_png(snapshot_renderer->render(scene), s.file);
+      render::write_image(snapshot_renderer->render(scene), s.file);  // PNG or JPEG by name
       files.push_back(s.file.string());
       s.done = true;
     }
@@ -181,6 +181,11 @@ Recording::Recording(const RecordingOptions& options, std::vector<PreparedRun*> 
     if (snap.t > duration + 1e-9)
       throw std::runtime_error("--snapshot: t = " + s.substr(0, s.find(':')) +
                                " s is after the run's end (" + std::to_string(duration) + " s)");
+    try {
+      render::image_format_for(snap.file);  // .png or .jpg, refused before the run otherwise
+    } catch (const std::exception& e) {
+      throw std::runtime_error(std::string("--snapshot ") + s + ": " + e.what());
+    }
     render::check_writable(snap.file);
     m.snapshots.push_back(snap);
   }
@@ -274,9 +279,19 @@ void Recording::finish() {
 }
 
 void Recording::plot(const std::vector<fs::path>& run_dirs, const fs::path& compare_dir) {
+  // A figure left by an earlier run into the same folder would pass for this run's (a rerun with
+  // --no-plots, a run that failed before its first row, a comparison of one): remove the ones
+  // render::write_figures writes before drawing any.
+  // Figures are a by-product: one that cannot be removed or drawn (a run that failed before its
+  // first row) is reported and must not hide how the run itself ended.
+  std::vector<fs::path> dirs = run_dirs;
+  if (!compare_dir.empty()) dirs.push_back(compare_dir);
+  for (const fs::path& dir : dirs) try {
+      remove_figures(dir);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "tracklab: %s\n", e.what());
+    }
   if (!impl_->options.plots) return;
-  // Figures are a by-product: one that cannot be drawn (a run that failed before its first row)
-  // is reported and must not hide how the run itself ended.
   auto draw = [&](const std::vector<render::RunLog>& logs, const fs::path& dir) {
     try {
       for (const auto& f : render::write_figures(logs, dir)) impl_->files.push_back(f.string());
@@ -296,6 +311,17 @@ void Recording::plot(const std::vector<fs::path>& run_dirs, const fs::path& comp
     }
   }
   if (!compare_dir.empty() && logs.size() > 1) draw(logs, compare_dir);
+}
+
+void remove_figures(const fs::path& dir) {
+  for (const char* stem : {"xy", "speeds", "errors"})
+    for (const char* ext : {".png", ".svg"}) {
+      std::error_code ec;
+      fs::remove(dir / (std::string(stem) + ext), ec);
+      if (ec)
+        throw std::runtime_error((dir / (std::string(stem) + ext)).string() +
+                                 ": cannot remove the earlier run's figure: " + ec.message());
+    }
 }
 
 std::vector<std::string> Recording::files() const {

@@ -51,4 +51,7 @@ class Recording {
   std::unique_ptr<Impl> impl_;
 };
 
+// Removes the figures Recording::plot draws (xy, speeds, errors; PNG and SVG) from dir, if there.
+void remove_figures(const std::filesystem::path& dir);
+
 }  // namespace tracklab::session

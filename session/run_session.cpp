@@ -10,9 +10,11 @@
 #include "core/angle.hpp"
 #include "core/atomic_file.hpp"
 #include "core/format.hpp"
+#include "core/yaml_keys.hpp"
 #include "robot/profile.hpp"
 #include "session/backends.hpp"
 #include "session/recording.hpp"
+#include "session/run_notes.hpp"
 
 namespace tracklab::session {
 
@@ -20,9 +22,33 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The FOPDT models a controller may declare as parameters, from an identify YAML or the profile.
+// The FOPDT models a controller may declare as parameters, from an identify YAML or the profile,
+// and the profile's acceleration limits (accel_v, accel_w).
 void fill_models(Scenario& s, const Controller& controller,
                  const std::optional<fs::path>& models_file) {
+  const auto [lin, ang] = load_models(s, models_file);
+  const FirmwareParams fw = load_robot_profile(s).firmware;  // lacr's rate_limit: its accels
+  const std::pair<const char*, double> values[] = {{"k_v", lin.k},
+                                                   {"tau_v", lin.tau},
+                                                   {"t0_v", lin.t0},
+                                                   {"k_w", ang.k},
+                                                   {"tau_w", ang.tau},
+                                                   {"t0_w", ang.t0},
+                                                   {"accel_v", fw.trans_accel},
+                                                   {"accel_w", fw.rot_accel}};
+  for (const auto& [name, value] : values) {
+    bool declared = false;
+    for (const auto& p : controller.params()) declared |= p.name == name;
+    // An explicit controller.<name> in the scenario wins over the model file and the profile.
+    if (declared && !s.controller.params.count(name))
+      s.controller.params[name] = format_number(value);
+  }
+}
+
+}  // namespace
+
+std::pair<RobotProfile::Fopdt, RobotProfile::Fopdt> load_models(
+    const Scenario& s, const std::optional<fs::path>& models_file) {
   RobotProfile::Fopdt lin, ang;
   if (models_file) {
     YAML::Node root;
@@ -31,6 +57,7 @@ void fill_models(Scenario& s, const Controller& controller,
     } catch (const YAML::Exception& e) {
       throw std::runtime_error(models_file->string() + ": " + e.what());
     }
+    check_unique_keys(root, models_file->string());
     auto read = [&](const char* channel, RobotProfile::Fopdt& m) {
       const YAML::Node n = root[channel];
       if (!n || !n.IsMap())
@@ -51,19 +78,8 @@ void fill_models(Scenario& s, const Controller& controller,
     const RobotProfile profile = load_robot_profile(s);  // with robot.models.* overrides
     lin = profile.linear, ang = profile.angular;
   }
-  const std::pair<const char*, double> values[] = {{"k_v", lin.k},     {"tau_v", lin.tau},
-                                                   {"t0_v", lin.t0},   {"k_w", ang.k},
-                                                   {"tau_w", ang.tau}, {"t0_w", ang.t0}};
-  for (const auto& [name, value] : values) {
-    bool declared = false;
-    for (const auto& p : controller.params()) declared |= p.name == name;
-    // An explicit controller.<name> in the scenario wins over the model file and the profile.
-    if (declared && !s.controller.params.count(name))
-      s.controller.params[name] = format_number(value);
-  }
+  return {lin, ang};
 }
-
-}  // namespace
 
 std::string set_number(const std::string& key, double value) {
   return key + "=" + format_number(value);
@@ -96,19 +112,22 @@ PreparedRun prepare_run(const Scenario& scenario, const std::optional<fs::path>&
 
   // What needs no robot is checked before one is connected (and its motors enabled).
   run.controller->resolve(s.controller.params);
-  if (s.pose_source == PoseSource::truth && s.backend != "sim")
+  if (s.pose_source == PoseSource::truth && s.backend != "sim" && s.backend != "model")
     throw std::runtime_error("pose_source: truth needs the simulated backend; '" + s.backend +
                              "' has no ground truth");
-  run.backend = make_backend(s, run.config.start_pose, backend_options);
+  BackendOptions plant = backend_options;  // --models FILE is the model backend's plant too
+  if (!plant.models) plant.models = models;
+  run.backend = make_backend(s, run.config.start_pose, plant);
   check_period(*run.backend, s.T);
   run.controller->configure(s.controller.params, s.T, run.backend->limits());
+  run.provenance = provenance_yaml(run, backend_options);
   s.controller.params.clear();
   for (const auto& [name, value] : run.controller->resolved_params())
     s.controller.params[name] = value;
   return run;
 }
 
-void prepare_output_dir(const fs::path& out_dir) {
+FolderLock prepare_output_dir(const fs::path& out_dir) {
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec)
@@ -117,13 +136,15 @@ void prepare_output_dir(const fs::path& out_dir) {
   if (!fs::is_directory(out_dir)) throw std::runtime_error(out_dir.string() + ": not a folder");
   if (::access(out_dir.c_str(), W_OK) != 0)
     throw std::runtime_error(out_dir.string() + ": the output folder is not writable");
+  return FolderLock(out_dir);
 }
 
 std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
                                      const std::vector<fs::path>& out_dirs, Recording* recording,
                                      const RunControl& control) {
+  std::vector<FolderLock> locks;  // until every file is in place
   for (const fs::path& dir : out_dirs)
-    if (!dir.empty()) prepare_output_dir(dir);
+    if (!dir.empty()) locks.push_back(prepare_output_dir(dir));
   std::vector<std::unique_ptr<TrackingRun>> loops;
   for (PreparedRun* r : runs)
     loops.push_back(
@@ -179,11 +200,13 @@ std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
     outcomes[i].status = loops[i]->status();
     outcomes[i].error = loops[i]->error();
     outcomes[i].metrics = loops[i]->metrics();
+    outcomes[i].stop_error = runs[i]->backend->stop_error();
     if (!logs[i]) continue;
     try {
       logs[i]->commit();
       write_file_atomically(out_dirs[i] / "metrics.json", metrics_to_json(outcomes[i].metrics));
-      write_file_atomically(out_dirs[i] / "run.yaml", to_yaml(runs[i]->scenario));
+      write_file_atomically(out_dirs[i] / "run.yaml",
+                            to_yaml(runs[i]->scenario) + runs[i]->provenance);
     } catch (const std::exception& e) {
       write_errors += std::string(write_errors.empty() ? "" : "; ") + e.what();
     }

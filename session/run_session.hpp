@@ -10,9 +10,11 @@
 #include <optional>
 #include <stop_token>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/backend.hpp"
+#include "core/folder_lock.hpp"
 #include "experiment/controller_plugin.hpp"
 #include "experiment/scenario.hpp"
 #include "experiment/tracking_run.hpp"
@@ -36,7 +38,14 @@ struct BackendOptions {
   std::string serial;   // --serial DEVICE
   std::string connect;  // --connect HOST:PORT
   bool dry_run = false;
+  bool lockstep = false;  // --lockstep: arcos against `tracklab serve --lockstep`
+  std::optional<std::filesystem::path> models;  // --models FILE: --backend model's plant
 };
+
+// The FOPDT models of a run: from `models` (a `tracklab identify` YAML) or else the scenario's
+// robot profile with its robot.models.* overrides. Throws naming the file and the key.
+std::pair<RobotProfile::Fopdt, RobotProfile::Fopdt> load_models(
+    const Scenario& scenario, const std::optional<std::filesystem::path>& models);
 
 // A scenario made ready to run: every object the loop needs, configured. The reference and the
 // controller must outlive the backend's use by a TrackingRun (declared in that order here).
@@ -46,6 +55,7 @@ struct PreparedRun {
   std::unique_ptr<Controller> controller;
   std::unique_ptr<Trajectory> reference;
   RunConfig config;
+  std::string provenance;  // run.yaml's provenance block (session/run_notes.hpp)
 };
 
 // Makes the controller a scenario names; empty: Controller::load(name). Lets a caller supply a
@@ -67,6 +77,8 @@ struct RunOutcome {
   std::string error;
   Metrics metrics;
   double last_t = 0;  // s, time of the last logged period
+  // Why the stop could not be sent to the robot (a dead link); empty when it was.
+  std::string stop_error;
 };
 
 class Recording;
@@ -74,16 +86,19 @@ class Recording;
 // Runs side by side, one control period each in turn, to the end, to Ctrl-C or to a failure
 // (a failed run stops its robot; the others go on). With `recording`, the periods pass through
 // it so every robot appears in the same frames. Writes each run's log.csv, metrics.json and
-// run.yaml into out_dirs[i] (none where it is empty): the log streams to log.csv.tmp and every
-// file appears under its name only once the run has ended, whichever way it ended.
+// run.yaml into out_dirs[i] (none where it is empty), each folder locked (prepare_output_dir) for
+// the whole call: the log streams to a temporary of its own and every file appears under its name
+// only once the run has ended, whichever way it ended.
 // The runs and the recording must outlive the call; nothing is kept after it returns.
 std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
                                      const std::vector<std::filesystem::path>& out_dirs,
                                      Recording* recording = nullptr,
                                      const RunControl& control = {});
 
-// Creates out_dir (and parents) and checks it is writable; throws naming it otherwise.
-void prepare_output_dir(const std::filesystem::path& out_dir);
-
+// Creates out_dir (and parents), checks it is writable and locks it for this process: every
+// command that writes an output folder comes through here, so two runs never write into one
+// folder. Throws naming it otherwise (another process's lock: with that process's PID). The
+// folder stays locked while the returned lock (or another of this process on it) is held.
+FolderLock prepare_output_dir(const std::filesystem::path& out_dir);
 
 }  // namespace tracklab::session

@@ -525,7 +525,7 @@ SweepResult run_sweep(const SweepSpec& input, const SweepOptions& options, Point
                                 " already holds a sweep; --resume finishes it, or choose another "
                                 "--out");
   }
-  prepare_output_dir(out);
+  const FolderLock lock = prepare_output_dir(out);  // one sweep per folder, to its end
   SweepResult result;
   const std::string yaml = to_yaml(spec);
   if (!options.resume) write_file_atomically(spec_file, yaml);

@@ -17,6 +17,7 @@
 #include <stdexcept>
 
 #include "core/format.hpp"
+#include "core/yaml_keys.hpp"
 
 namespace tracklab::session {
 namespace {
@@ -574,6 +575,7 @@ SweepSpec parse_sweep_spec(std::string_view yaml, const std::string& name,
     throw std::runtime_error(name + ":" + std::to_string(e.mark.line + 1) +
                              ": YAML syntax error: " + e.msg);
   }
+  check_unique_keys(root, name);
   try {
     Reader reader{name, base_dir, {}};
     SweepSpec spec = reader.read(root);

@@ -509,7 +509,8 @@ TuneResult tune(const TuneSpec& spec, const TuneOptions& options, PointRunner& r
                              " does not survive flattening into overrides");
     flat.push_back(std::move(keys));
   }
-  if (!options.out_dir.empty()) prepare_output_dir(options.out_dir);
+  FolderLock lock;  // one tuner per folder, to its end
+  if (!options.out_dir.empty()) lock = prepare_output_dir(options.out_dir);
 
   Search search(spec, options, runner, result, std::move(flat), samples);
   std::vector<double> start;

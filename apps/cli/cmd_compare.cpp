@@ -8,6 +8,7 @@
 #include "apps/cli/options.hpp"
 #include "core/format.hpp"
 #include "session/comparison.hpp"
+#include "session/report.hpp"
 
 namespace tracklab::cli {
 
@@ -24,8 +25,9 @@ struct CompareArgs {
 
 int compare_command(const CompareArgs& a) {
   std::map<std::string, ControllerParams> own_params;  // --params FILE, per controller
-  const Scenario base =
-      load_scenario(a.scenario.config, scenario_overrides(a.scenario, own_params));
+  const Scenario base = naming_flags(a.scenario, [&] {
+    return load_scenario(a.scenario.config, scenario_overrides(a.scenario, own_params));
+  });
   std::vector<std::string> controllers = split(a.controllers, ',');
   std::erase(controllers, "");
   if (controllers.empty()) throw std::runtime_error("--controllers: expected a,b,c");
@@ -35,15 +37,27 @@ int compare_command(const CompareArgs& a) {
   std::optional<std::filesystem::path> models;
   if (!a.models.empty()) models = a.models;
   const Interrupts interrupts;
+  OutputFolder out(a.out);  // through the report page, written last
   ProgressBar bar(a.controllers);
   const Comparison c = run_comparison(base.trajectory.name, base, controllers, models, a.out,
                                       a.recording, run_control(interrupts, bar), {}, own_params);
+  for (const std::string& w : c.warnings)
+    std::fprintf(stderr, "tracklab: warning: %s\n", w.c_str());
   std::fputs(format_ise_table(c, a.truth).c_str(), stdout);
   if (!c.complete())
     std::fprintf(stderr,
                  "tracklab: the comparison did not run to its end: the table covers the "
                  "periods that ran\n");
   std::printf("tables: %s/ise.csv, %s/ise.json\n", a.out.c_str(), a.out.c_str());
+  // The page a person opens: the table, the figures, the race, the scenarios, the versions.
+  Report report;
+  report.title = "tracklab compare: " + a.controllers + " on " + base.trajectory.name;
+  report.summary =
+      "ISE (paper eq. 43) of each controller on the same scenario, " +
+      std::string(c.complete() ? "every run to its end." : "NOT every run to its end.");
+  report.sections.push_back(comparison_section(c, a.out));
+  std::printf("report: %s\n", write_report(a.out, report).c_str());
+  out.keep();
   for (const auto& f : c.files) std::printf("  %s\n", f.c_str());
   int rc = 0;
   for (const auto& col : c.columns) {

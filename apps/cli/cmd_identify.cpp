@@ -12,6 +12,7 @@
 #include "apps/cli/commands.hpp"
 #include "core/atomic_file.hpp"
 #include "core/data_path.hpp"
+#include "core/folder_lock.hpp"
 #include "experiment/identify.hpp"
 #include "robot/profile.hpp"
 #include "session/backends.hpp"
@@ -60,12 +61,15 @@ void run(const IdentifyArgs& a) {
     throw std::runtime_error("--floor-friction: expected a positive number");
   // The output files are opened (as temporaries) before the experiment, so a bad --out fails
   // at once and a failure later leaves neither file behind.
+  FolderLock lock;  // declared first: released after the files are in place
   std::unique_ptr<AtomicFile> yaml, steps;
   std::filesystem::path out = a.out, csv;
   if (!a.out.empty()) {
     if (std::filesystem::is_directory(out))
       throw std::runtime_error("--out " + a.out + ": is a folder; expected FILE.yaml");
     csv = steps_path(out);
+    // The folder the two files go into, as every command's output folder: one writer at a time.
+    lock = FolderLock(out.parent_path().empty() ? std::filesystem::path(".") : out.parent_path());
     yaml = std::make_unique<AtomicFile>(out);
     steps = std::make_unique<AtomicFile>(csv);
   }

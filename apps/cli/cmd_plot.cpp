@@ -1,4 +1,5 @@
 // tracklab plot: redraws the paper's figures (path, speeds, errors) from runs' log.csv files.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -7,6 +8,8 @@
 #include <vector>
 
 #include "apps/cli/commands.hpp"
+#include "apps/cli/options.hpp"
+#include "core/atomic_file.hpp"
 #include "render/plots.hpp"
 
 namespace tracklab::cli {
@@ -31,6 +34,25 @@ fs::path common_parent(const std::vector<fs::path>& dirs) {
   return parent;
 }
 
+// A run killed before its end (SIGKILL, a power cut) leaves its log under a temporary name only:
+// say so and name it, rather than "cannot open" a file that was never meant to be there yet.
+void check_log_present(const fs::path& dir) {
+  std::error_code ec;
+  if (fs::exists(dir / "log.csv", ec)) return;
+  std::vector<std::string> temps;
+  for (const auto& entry : fs::directory_iterator(dir, ec))
+    if (is_temporary_of(entry.path().filename().string(), "log.csv"))
+      temps.push_back(entry.path().string());
+  if (temps.empty()) return;  // read_log_csv says it cannot open log.csv
+  std::sort(temps.begin(), temps.end());
+  std::string list;
+  for (const auto& t : temps) list += (list.empty() ? "" : ", ") + t;
+  throw std::runtime_error((dir / "log.csv").string() +
+                           ": not there: the run did not end (it was killed?); its log up to "
+                           "then is " +
+                           list + " (copy it to log.csv, its last row may be cut, to plot it)");
+}
+
 void plot_command(const PlotArgs& a) {
   // Every input is read (and every error reported) before any figure is drawn.
   std::vector<render::RunLog> logs;
@@ -38,6 +60,7 @@ void plot_command(const PlotArgs& a) {
   for (const std::string& d : a.dirs) {
     const fs::path dir(d);
     if (!fs::is_directory(dir)) throw std::runtime_error(d + ": not a run folder");
+    check_log_present(dir);
     render::RunLog log = render::read_log_csv(dir / "log.csv");
     log.label = render::run_label(dir);
     logs.push_back(std::move(log));
@@ -66,9 +89,10 @@ void add_plot_command(CLI::App& app) {
   cmd->add_option("--out", args->out,
                   "Folder for the figures (default: DIR for one run, the runs' common parent "
                   "for several)");
-  cmd->add_option("--width", args->width, "PNG width in pixels")->check(CLI::Range(400, 8000));
+  cmd->add_option("--width", args->width, "PNG width in pixels")->check(whole_number_in(400, 8000));
   // PLplot cannot lay out three stacked panels with their labels in less than ~300 px.
-  cmd->add_option("--height", args->height, "PNG height in pixels")->check(CLI::Range(400, 8000));
+  cmd->add_option("--height", args->height, "PNG height in pixels")
+      ->check(whole_number_in(400, 8000));
   cmd->callback([args] { plot_command(*args); });
 }
 

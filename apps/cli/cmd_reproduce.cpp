@@ -1,5 +1,6 @@
-// tracklab reproduce paper: the paper's Table 1 (lacr vs lacr-kinematic, square) and Table 2
-// (pi vs lacr, square and circle), our numbers beside the paper's.
+// tracklab reproduce paper: the paper's Table 1 (lacr vs lacr-kinematic, square) on two plants,
+// the FOPDT model (the paper's own simulation) and the Bullet robot, and Table 2 (pi vs lacr,
+// square and circle) on the Bullet robot, our numbers beside the paper's.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -13,6 +14,7 @@
 #include "core/format.hpp"
 #include "session/comparison.hpp"
 #include "session/params_file.hpp"
+#include "session/report.hpp"
 #include "session/tune.hpp"
 
 namespace tracklab::cli {
@@ -49,8 +51,9 @@ const std::vector<std::pair<std::string, std::vector<std::string>>> kTunedParams
 struct Tables {
   std::vector<Comparison> results;
   std::string report, checks;
-  std::vector<bool> holds;         // each check, in order
-  std::vector<std::string> names;  // what each check asks
+  std::vector<bool> holds;                                  // each check, in order
+  std::vector<std::string> names;                           // what each check asks
+  std::vector<const std::vector<ErrorComponents>*> papers;  // the paper's columns per result
   bool complete = false;
 };
 
@@ -66,6 +69,19 @@ fs::path world(const char* name) {
   return data_root() / "worlds" / name;
 }
 
+// The kinematic layer's settings every controller of a table shares (the built-ins' common
+// defaults, stated here so the tables say what they ran): a table compares the speed loops.
+// --set changes them for every controller, --params FILE for one on purpose.
+const std::vector<std::pair<std::string, std::string>> kTableKinematic = {
+    {"k_x", "0.9"}, {"k_y", "0.9"}, {"k_theta", "0.9"}, {"theta_ez_estimate", "16"}};
+
+std::string kinematic_settings() {
+  std::string text;
+  for (const auto& [k, v] : kTableKinematic) text += (text.empty() ? "" : ", ") + k + " = " + v;
+  return "Kinematic layer, every controller of every table: " + text +
+         " (--set for all, --params FILE for one)\n";
+}
+
 // The paper's three tables with per-controller parameters `own` into out/<table>/.
 Tables run_tables(const ReproduceArgs& a, const fs::path& out,
                   const std::map<std::string, ControllerParams>& own,
@@ -77,32 +93,50 @@ Tables run_tables(const ReproduceArgs& a, const fs::path& out,
     std::vector<std::string> controllers;
     const std::vector<ErrorComponents>* paper;
     const char* dir;
+    const char* backend;  // the plant: "model" (the paper's simulation) or "sim" (Bullet)
   };
   const Experiment experiments[] = {
-      {"Table 1: square, LACr vs conventional LACr",
+      {"Table 1: square, LACr vs conventional LACr, FOPDT model plant",
        "paper-square.yaml",
        {"lacr", "lacr-kinematic"},
        &kTable1Square,
-       "table1-square"},
-      {"Table 2: square, PI vs LACr",
+       "table1-square-model",
+       "model"},
+      {"Table 1: square, LACr vs conventional LACr, Bullet robot",
+       "paper-square.yaml",
+       {"lacr", "lacr-kinematic"},
+       &kTable1Square,
+       "table1-square",
+       "sim"},
+      {"Table 2: square, PI vs LACr, Bullet robot",
        "paper-square.yaml",
        {"pi", "lacr"},
        &kTable2Square,
-       "table2-square"},
-      {"Table 2: circle, PI vs LACr",
+       "table2-square",
+       "sim"},
+      {"Table 2: circle, PI vs LACr, Bullet robot",
        "paper-circle.yaml",
        {"pi", "lacr"},
        &kTable2Circle,
-       "table2-circle"},
+       "table2-circle",
+       "sim"},
   };
   Tables t;
+  const std::string settings = kinematic_settings();
+  std::fputs(settings.c_str(), stdout);
+  t.report += settings;
   for (const Experiment& e : experiments) {
-    const Scenario s = load_scenario(world(e.scenario), a.set);
+    std::vector<std::string> set = {std::string("backend=") + e.backend};
+    for (const auto& [k, v] : kTableKinematic) set.push_back("controller." + k + "=" + v);
+    set.insert(set.end(), a.set.begin(), a.set.end());
+    const Scenario s = load_scenario(world(e.scenario), set);
     RecordingOptions rec = a.recording;
-    if (a.videos) rec.video = (out / e.dir / "race.mp4").string();
+    // The model plant has no body to draw; its table is plotted, not filmed.
+    if (a.videos && s.backend == "sim") rec.video = (out / e.dir / "race.mp4").string();
     ProgressBar bar(e.dir);
     t.results.push_back(run_comparison(label + e.title, s, e.controllers, models, out / e.dir, rec,
                                        run_control(interrupts, bar), {}, own));
+    t.papers.push_back(e.paper);
     const std::string table = format_ise_table(t.results.back(), false, e.paper);
     std::fputs(table.c_str(), stdout);
     std::fputs("\n", stdout);
@@ -117,29 +151,34 @@ Tables run_tables(const ReproduceArgs& a, const fs::path& out,
     t.names.push_back(what.substr(0, what.find(" (")));
   };
   t.complete =
-      t.results.size() == 3 && std::all_of(t.results.begin(), t.results.end(),
+      t.results.size() == 4 && std::all_of(t.results.begin(), t.results.end(),
                                            [](const Comparison& c) { return c.complete(); });
   if (t.complete) {
-    const auto& t1 = t.results[0].columns;
-    const ErrorComponents &l = ise_of(t1[0].outcome.metrics, false),
-                          &k = ise_of(t1[1].outcome.metrics, false);
-    for (auto [name, f] : {std::pair{"e_x", &ErrorComponents::e_x},
-                           {"e_y", &ErrorComponents::e_y},
-                           {"e_v", &ErrorComponents::e_v},
-                           {"e_w", &ErrorComponents::e_w}}) {
-      const double rel = std::abs(l.*f - k.*f) / std::max(std::abs(k.*f), 1e-12);
-      char buf[128];
-      std::snprintf(buf, sizeof buf, "Table 1 %s: lacr and lacr-kinematic within 25 %% (%.1f %%)",
-                    name, 100 * rel);
-      check(rel <= 0.25, buf);
+    // The paper's Table 1 conclusion ("the results are very close") on each plant.
+    for (int i : {0, 1}) {
+      const auto& t1 = t.results[i].columns;
+      const ErrorComponents &l = ise_of(t1[0].outcome.metrics, false),
+                            &k = ise_of(t1[1].outcome.metrics, false);
+      for (auto [name, f] : {std::pair{"e_x", &ErrorComponents::e_x},
+                             {"e_y", &ErrorComponents::e_y},
+                             {"e_v", &ErrorComponents::e_v},
+                             {"e_w", &ErrorComponents::e_w}}) {
+        const double rel = std::abs(l.*f - k.*f) / std::max(std::abs(k.*f), 1e-12);
+        char buf[160];
+        std::snprintf(buf, sizeof buf,
+                      "Table 1 %s, %s: lacr and lacr-kinematic within 25 %% (%.1f %%)", name,
+                      i == 0 ? "model plant" : "Bullet robot", 100 * rel);
+        check(rel <= 0.25, buf);
+      }
     }
-    for (int i : {1, 2}) {
+    for (int i : {2, 3}) {
       const auto& cols = t.results[i].columns;
       const double pi_w = ise_of(cols[0].outcome.metrics, false).e_w;
       const double lacr_w = ise_of(cols[1].outcome.metrics, false).e_w;
       char buf[160];
-      std::snprintf(buf, sizeof buf, "Table 2 %s: lacr's e_w ISE below pi's (%.4g vs %.4g)",
-                    i == 1 ? "square" : "circle", lacr_w, pi_w);
+      std::snprintf(buf, sizeof buf,
+                    "Table 2 %s, Bullet robot: lacr's e_w ISE below pi's (%.4g vs %.4g)",
+                    i == 2 ? "square" : "circle", lacr_w, pi_w);
       check(lacr_w < pi_w, buf);
     }
     std::printf("What the paper's conclusions rest on%s:\n%s", label.empty() ? "" : " (tuned)",
@@ -193,6 +232,30 @@ std::map<std::string, ControllerParams> tune_all(const ReproduceArgs& a, const f
   return tuned;
 }
 
+// index.html: every table beside the paper's with its figures and race, the checks, the
+// scenarios and the versions.
+Report report_page(const fs::path& out, const Tables& base, const Tables& tuned) {
+  Report page;
+  page.title = "tracklab reproduce paper: Guevara et al. (2019), Tables 1 and 2";
+  page.summary =
+      "ISE (paper eq. 43) against odometry, as the paper measured, beside the paper's "
+      "printed values. The full text is in report.txt.";
+  for (const Tables* t : {&base, &tuned})
+    for (std::size_t i = 0; i < t->results.size(); ++i)
+      page.sections.push_back(comparison_section(
+          t->results[i],
+          t->results[i].columns.empty() ? out : t->results[i].columns[0].dir.parent_path(),
+          i < t->papers.size() ? t->papers[i] : nullptr));
+  ReportSection checks;
+  checks.title = "What the paper's conclusions rest on";
+  checks.text = base.checks.empty() ? "(the tables did not all run to their end)\n" : base.checks;
+  if (!tuned.checks.empty())
+    checks.text += "\nwith each controller's tuned gains:\n" + tuned.checks;
+  checks.links.emplace_back("report.txt", out / "report.txt");
+  page.sections.insert(page.sections.begin(), std::move(checks));
+  return page;
+}
+
 int reproduce_command(const ReproduceArgs& a) {
   if (a.what != "paper")
     throw std::runtime_error("reproduce: unknown experiment '" + a.what + "' (expected: paper)");
@@ -201,6 +264,8 @@ int reproduce_command(const ReproduceArgs& a) {
   if (!a.models.empty()) models = a.models;
   const fs::path out = a.out;
   const Interrupts interrupts;
+  // The tables' folders inside are locked by each comparison; this one holds report.txt.
+  const FolderLock lock = prepare_output_dir(out);
   // --params FILE: each file's values on its own controller, in every table.
   std::map<std::string, ControllerParams> own;
   for (const std::string& file : a.params) {
@@ -236,8 +301,9 @@ int reproduce_command(const ReproduceArgs& a) {
       verdict += "  " + std::to_string(kept) + " of " + std::to_string(best.holds.size()) +
                  " checks hold with tuned gains (default gains: " +
                  std::to_string(std::count(base.holds.begin(), base.holds.end(), true)) + ")\n";
-      const bool square = best.holds.size() == 6 && best.holds[4],
-                 circle = best.holds.size() == 6 && best.holds[5];
+      // The last two checks are Table 2's e_w on the square and on the circle.
+      const std::size_t n = best.holds.size();
+      const bool square = n == 10 && best.holds[n - 2], circle = n == 10 && best.holds[n - 1];
       verdict += std::string("  LACr's e_w below PI's: ") +
                  (square && circle ? "still holds on both trajectories"
                   : square         ? "holds on the square only"
@@ -250,6 +316,7 @@ int reproduce_command(const ReproduceArgs& a) {
   }
   write_file_atomically(out / "report.txt", report);
   std::printf("report: %s\n", (out / "report.txt").c_str());
+  std::printf("page: %s\n", write_report(out, report_page(out, base, best)).c_str());
   for (const Tables* t : {&base, &best})
     for (const auto& r : t->results)
       for (const auto& f : r.files)
@@ -284,6 +351,7 @@ void add_reproduce_command(CLI::App& app) {
                 "Tune each controller on the paper's square first, then run the tables with "
                 "those gains beside the default-gain ones");
   cmd->add_option("--budget", a->budget, "--tuned: evaluations per controller")
+      ->check(whole_number_in(1))
       ->capture_default_str();
   cmd->add_option("--models", a->models, "FOPDT models YAML written by `tracklab identify`")
       ->check(CLI::ExistingFile);

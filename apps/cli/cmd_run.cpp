@@ -7,6 +7,7 @@
 
 #include "apps/cli/commands.hpp"
 #include "apps/cli/options.hpp"
+#include "session/run_notes.hpp"
 
 namespace tracklab::cli {
 
@@ -23,23 +24,24 @@ struct RunArgs {
 
 int run_command(const RunArgs& a) {
   const Interrupts interrupts;  // before a real robot is connected and enabled
-  const Scenario scenario = load_scenario(a.scenario.config, scenario_overrides(a.scenario));
+  const Scenario scenario = naming_flags(
+      a.scenario, [&] { return load_scenario(a.scenario.config, scenario_overrides(a.scenario)); });
   std::optional<std::filesystem::path> models;
   if (!a.models.empty()) models = a.models;
   if ((!a.recording.video.empty() || !a.recording.snapshots.empty()) && scenario.backend != "sim")
     throw std::runtime_error("--video/--snapshot: recording needs the simulated backend");
-  PreparedRun run = prepare_run(scenario, models, a.backend_options);
+  // Locked before a robot is connected: a folder another run holds refuses this one first.
+  // Held to the end, plots included; a refused run leaves no folder it made.
+  OutputFolder out(a.out);
+  PreparedRun run =
+      naming_flags(a.scenario, [&] { return prepare_run(scenario, models, a.backend_options); });
+  for (const std::string& w : replay_warnings(a.scenario.config, run))
+    std::fprintf(stderr, "tracklab: warning: %s\n", w.c_str());
+  for (const std::string& w : run_warnings(run))
+    std::fprintf(stderr, "tracklab: warning: %s\n", w.c_str());
   // Everything that can be rejected is checked before the robot moves.
-  const bool created = !std::filesystem::exists(a.out);
-  prepare_output_dir(a.out);  // first: a video or snapshot may be asked for inside it
-  std::unique_ptr<Recording> recording;
-  try {
-    recording = std::make_unique<Recording>(a.recording, std::vector<PreparedRun*>{&run});
-  } catch (...) {
-    std::error_code ec;
-    if (created) std::filesystem::remove(a.out, ec);  // refused: leave no empty folder behind
-    throw;
-  }
+  const auto recording = std::make_unique<Recording>(a.recording, std::vector<PreparedRun*>{&run});
+  out.keep();
   ProgressBar bar(run.scenario.controller.name);
   const RunOutcome outcome =
       execute_runs({&run}, {a.out}, recording.get(), run_control(interrupts, bar)).front();
@@ -54,15 +56,17 @@ int run_command(const RunArgs& a) {
       m.truth ? " (truth)" : " (odometry)", e.ise.e_x, e.ise.e_y, e.ise.e_v, e.ise.e_w);
   std::printf("outputs: %s/{log.csv,metrics.json,run.yaml}\n", a.out.c_str());
   for (const auto& f : recording->files()) std::printf("recorded: %s\n", f.c_str());
+  // Only a stop that reached the robot is reported as one.
+  const std::string stopped = outcome.stop_error.empty()
+                                  ? std::string("the robot was stopped")
+                                  : "the robot may still be moving: " + outcome.stop_error;
   if (outcome.status == RunStatus::interrupted) {
-    std::fprintf(stderr, "tracklab: run interrupted at t = %.1f s; the robot was stopped\n",
-                 outcome.last_t);
+    std::fprintf(stderr, "tracklab: run interrupted at t = %.1f s; %s\n", outcome.last_t,
+                 stopped.c_str());
     return 130;
   }
   if (outcome.status == RunStatus::failed)
-    throw std::runtime_error(outcome.error +
-                             " (the robot was stopped; the log up to this point "
-                             "is in " +
+    throw std::runtime_error(outcome.error + " (" + stopped + "; the log up to this point is in " +
                              a.out + ")");
   return 0;
 }
@@ -77,12 +81,15 @@ void add_run_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--models", a->models, "FOPDT models YAML written by `tracklab identify`")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--backend", a->scenario.backend, "sim | arcos");
+  cmd->add_option("--backend", a->scenario.backend, "sim | model | arcos");
   cmd->add_option("--serial", a->backend_options.serial, "arcos: serial device, e.g. /dev/ttyUSB0");
   cmd->add_option("--connect", a->backend_options.connect,
                   "arcos: HOST:PORT (default localhost:8101)");
   cmd->add_flag("--dry-run", a->backend_options.dry_run,
                 "arcos: print the packets that would be sent, send nothing");
+  cmd->add_flag("--lockstep", a->backend_options.lockstep,
+                "arcos: against `tracklab serve --lockstep`, the world waits for each command "
+                "(deterministic; other ARCOS robots ignore it)");
   add_recording_options(*cmd, a->recording);
   cmd->callback([a] {
     const int rc = run_command(*a);

@@ -33,6 +33,9 @@ void add_serve_command(CLI::App& app) {
     std::string name = "tracklab";
     double duration = 0;
     std::string physics = "bullet";
+    double handshake_timeout = arcos::ServerOptions{}.handshake_timeout;
+    double idle_timeout = arcos::ServerOptions{}.idle_timeout;
+    bool lockstep = false;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub =
@@ -40,10 +43,10 @@ void add_serve_command(CLI::App& app) {
   sub->add_option("--listen", o->listen, "ADDR:PORT of the first robot; more on the next ports")
       ->capture_default_str();
   sub->add_option("--robots", o->robots, "Number of robots, on consecutive ports")
-      ->check(CLI::Range(1, 64))
+      ->check(whole_number_in(1, 64))
       ->capture_default_str();
   sub->add_option("--speed", o->speed, "Simulated seconds per wall-clock second")
-      ->check(CLI::PositiveNumber)
+      ->check(number_in(0, HUGE_VAL, true))
       ->capture_default_str();
   sub->add_option("--profile", o->profile, "Robot profile (YAML)")->check(CLI::ExistingFile);
   sub->add_option("--physics", o->physics,
@@ -51,9 +54,24 @@ void add_serve_command(CLI::App& app) {
       ->check(CLI::IsMember({"bullet", "firmware"}))
       ->capture_default_str();
   sub->add_option("--name", o->name, "Robot name in the SYNC2 reply")->capture_default_str();
+  sub->add_option("--handshake-timeout", o->handshake_timeout,
+                  "Wall-clock seconds a client has from connecting to OPEN before it is closed "
+                  "and its robot freed (clients wait about 1 s per SYNC step)")
+      ->check(number_in(0, HUGE_VAL, true))
+      ->capture_default_str();
+  sub->add_option("--idle-timeout", o->idle_timeout,
+                  "Wall-clock seconds without a valid packet before an open client is closed and "
+                  "its robot stopped (ARIA's own link timeout; clients PULSE every 0.5 s)")
+      ->check(number_in(0, HUGE_VAL, true))
+      ->capture_default_str();
+  sub->add_flag("--lockstep", o->lockstep,
+                "Simulated time runs only while a client is open, and a client that asks for it "
+                "(run --backend arcos --lockstep) holds the world at each report until it has "
+                "sent its command: results independent of the machine's load. Others are served "
+                "as usual; --speed is then a cap");
   sub->add_option("--duration", o->duration,
                   "Stop after this many wall-clock seconds (0: run until Ctrl-C)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(number_in(0));
   sub->callback([o] {
     auto [host, port] = arcos::parse_host_port(o->listen, 8101);
     if (port + o->robots - 1 > 65535)
@@ -65,13 +83,16 @@ void add_serve_command(CLI::App& app) {
     arcos::ServerOptions so;
     so.speed = o->speed;
     so.identity.name = o->name;
+    so.handshake_timeout = o->handshake_timeout;
+    so.idle_timeout = o->idle_timeout;
+    so.lockstep = o->lockstep;
     arcos::Server server(*world, so);
     for (int i = 0; i < o->robots; ++i) server.listen_tcp(i, host, port == 0 ? 0 : port + i);
     std::atomic<bool> g_stop{false};
     const Interrupts interrupts;
     const std::stop_callback on_interrupt(interrupts.token(), [&] { g_stop = true; });
-    std::fprintf(stderr, "serve: %d robot(s), speed %gx, profile %s; Ctrl-C stops\n", o->robots,
-                 o->speed, profile_path.c_str());
+    std::fprintf(stderr, "serve: %d robot(s), speed %gx%s, profile %s; Ctrl-C stops\n", o->robots,
+                 o->speed, o->lockstep ? " (lockstep)" : "", profile_path.c_str());
     if (o->duration > 0) {
       // jthread: joined even when run() throws, so an error is reported, not std::terminate.
       std::jthread timer([&g_stop, d = o->duration] {

@@ -14,6 +14,7 @@
 #include "apps/cli/workers.hpp"
 #include "core/format.hpp"
 #include "session/params_file.hpp"
+#include "session/report.hpp"
 #include "session/sweep.hpp"
 
 namespace tracklab::cli {
@@ -21,6 +22,8 @@ namespace tracklab::cli {
 using namespace tracklab::session;
 
 namespace {
+
+namespace fs = std::filesystem;
 
 struct SweepArgs {
   std::string config, spec_file, controllers, keep, models, out;
@@ -117,6 +120,7 @@ int sweep_command(const SweepArgs& a) {
       detail += ", " + clock_text(p.elapsed_s / double(ran) * double(p.total - p.done)) + " left";
     bar.update(double(p.done), double(p.total), detail);
   };
+  OutputFolder folder(a.out);  // through the report page, written last
   const SweepResult result = run_sweep(spec, options, *workers.runner());
   workers.finish();  // releases the other ranks before the summary is printed
 
@@ -135,6 +139,32 @@ int sweep_command(const SweepArgs& a) {
               a.out.c_str());
   for (const std::string& f : result.files)
     if (f.ends_with(".png") || f.ends_with(".svg")) std::printf("figure: %s\n", f.c_str());
+  // The page a person opens: the summary, the figures, the spec and the scenario, the versions.
+  const fs::path out = a.out;
+  ReportSection section;
+  section.title = "Summary over " + std::to_string(result.rows.size()) + " runs" +
+                  (failed ? " (" + std::to_string(failed) + " failed)" : "");
+  section.text = format_summary(result.summary, headline_metrics(result.summary));
+  for (const std::string& f : result.files)
+    if (f.ends_with(".png") || f.ends_with(".svg")) section.figures.emplace_back(f);
+  section.scenarios.emplace_back("sweep.yaml", read_text_file(out / "sweep.yaml"));
+  try {
+    const fs::path config = resolve_spec(spec).config;  // absolute, as sweep.yaml has it
+    if (!config.empty())
+      section.scenarios.emplace_back(config.filename().string(), read_text_file(config));
+  } catch (const std::exception&) {
+    // run_sweep resolved the same spec: this cannot fail after it, and the page does without.
+  }
+  for (const char* f : {"sweep.yaml", "runs.csv", "summary.csv"})
+    section.links.emplace_back(f, out / f);
+  Report report;
+  report.title = "tracklab sweep: " + a.out;
+  report.summary =
+      "Every metric of every run is in runs.csv; summary.csv has each metric's "
+      "statistics per controller.";
+  report.sections.push_back(std::move(section));
+  std::printf("report: %s\n", write_report(out, report).c_str());
+  folder.keep();
   if (failed > 0)
     std::printf("%zu of %zu runs failed: see the status and error columns of runs.csv%s\n", failed,
                 result.rows.size(),

@@ -142,7 +142,7 @@ void add_tune_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--jobs,-j", a->jobs, "Worker threads (per MPI rank); 0: one per core");
   cmd->add_option("--duration", a->duration, "Seconds per run (default: one lap)")
-      ->check(CLI::PositiveNumber);
+      ->check(number_in(0, HUGE_VAL, true));
   cmd->add_option("--start", a->start, "A tuned.yaml to start from (its values become the start)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--set", a->set, "Override a scenario key in every run: a.b=value");

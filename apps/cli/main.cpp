@@ -5,18 +5,27 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/cli/commands.hpp"
+#include "apps/cli/options.hpp"
+#include "session/version.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"tracklab - trajectory-tracking controllers on a simulated or real Pioneer 3-DX"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "tracklab 0.1.0");
+  app.set_version_flag("--version",
+                       std::string("tracklab ") + tracklab::session::tracklab_version());
 #define TRACKLAB_COMMAND(name) tracklab::cli::add_##name##_command(app);
 #include "command_list.inc"
 #undef TRACKLAB_COMMAND
+  tracklab::cli::check_numeric_flags(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version (exit code 0) and a command's own exit code go through CLI11; a bad
+    // flag or value is an error like any other: plain words and exit code 1.
+    if (e.get_exit_code() == 0 || dynamic_cast<const CLI::RuntimeError*>(&e)) return app.exit(e);
+    std::fprintf(stderr, "tracklab: error: %s\nRun with --help for more information.\n",
+                 tracklab::cli::parse_error_message(e).c_str());
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tracklab: error: %s\n", e.what());
     return 1;

@@ -3,7 +3,10 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <climits>
+#include <cmath>
 #include <map>
+#include <stdexcept>
 #include <stop_token>
 #include <string>
 #include <thread>
@@ -13,6 +16,19 @@
 #include "session/run_session.hpp"
 
 namespace tracklab::cli {
+
+// A flag's value must be a number within [min, max] (`min_open`: > min). The message names
+// what was expected in plain words: "expected a number > 0, got -1".
+CLI::Validator number_in(double min, double max = HUGE_VAL, bool min_open = false);
+// The same for a whole number (counts, seeds, pixels): "expected a whole number >= 1, got 2.5".
+CLI::Validator whole_number_in(long long min, long long max = LLONG_MAX);
+// Every numeric option of `app` and its subcommands that has no range of its own gets a check
+// that its value is a number (a whole number for integer options): a typo reads "--v-step:
+// expected a number, got 'abc'", not CLI11's conversion error.
+void check_numeric_flags(CLI::App& app);
+// A command-line parse error in the project's words (no CLI11 internals), for main's
+// "tracklab: error: ..." line.
+std::string parse_error_message(const CLI::ParseError& error);
 
 // --video, --snapshot, --camera, --resolution, --fps, --no-plots.
 void add_recording_options(CLI::App& cmd, session::RecordingOptions& options);
@@ -24,6 +40,22 @@ struct ScenarioFlags {
   std::vector<std::string> set;
   std::vector<std::string> params;  // --params FILE (a tuned.yaml), repeatable
 };
+// `message` with the internal override of a flag (--set controller.name=X) named as the flag the
+// user typed (--controller X, --trajectory Y); an error from the plugin host about the
+// --controller plugin gets "--controller X: " in front.
+std::string name_flags_in(const ScenarioFlags& flags, const std::string& message);
+// Runs fn (loading a scenario, preparing a run) and rethrows its error through name_flags_in.
+template <class F>
+auto naming_flags(const ScenarioFlags& flags, F&& fn) -> decltype(fn()) {
+  try {
+    return fn();
+  } catch (const std::exception& e) {
+    const std::string named = name_flags_in(flags, e.what());
+    if (named == e.what()) throw;
+    throw std::runtime_error(named);
+  }
+}
+
 // Adds --config, --trajectory, --duration, --params and --set (and --controller when
 // `controller`).
 void add_scenario_flags(CLI::App& cmd, ScenarioFlags& flags, bool controller);
@@ -36,8 +68,8 @@ std::vector<std::string> scenario_overrides(const ScenarioFlags& flags);
 std::vector<std::string> scenario_overrides(
     const ScenarioFlags& flags, std::map<std::string, ControllerParams>& per_controller);
 
-// SIGINT and SIGTERM, from construction on, request a stop on token(); the previous handlers
-// come back on destruction. One at a time per process.
+// SIGINT, SIGTERM and SIGHUP, from construction on, request a stop on token(); the previous
+// handlers come back on destruction. One at a time per process.
 class Interrupts {
  public:
   Interrupts();
@@ -73,5 +105,23 @@ class ProgressBar {
 
 // RunControl from Ctrl-C and a progress bar.
 session::RunControl run_control(const Interrupts& interrupts, ProgressBar& bar);
+
+// A command's --out folder, locked from before anything is connected or run until the command's
+// last file (the report page included) is written. Destroyed without keep(): the lock goes, and
+// the folder too if this command created it and left it empty (a refused command leaves nothing).
+class OutputFolder {
+ public:
+  explicit OutputFolder(const std::filesystem::path& dir);
+  ~OutputFolder();
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+  void keep() { keep_ = true; }        // the command got as far as writing outputs
+  void release() { lock_.release(); }  // before removing what the command itself made
+
+ private:
+  std::filesystem::path dir_;
+  bool created_, keep_ = false;
+  FolderLock lock_;
+};
 
 }  // namespace tracklab::cli

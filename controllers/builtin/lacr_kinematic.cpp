@@ -8,15 +8,9 @@ namespace {
 
 enum Param { kX, kY, kTheta, kEstimate, kCount };
 
-// Defaults chosen closed-loop on the design model (tests/controllers/ctl_closed_loop_test.cpp):
-// the same kinematic gains as `lacr`, so Table 1 compares the inner layers alone. k_theta = 0.95
-// keeps the heading loop's crossover ~0.5 rad/s, far below the 0.32 s dead time's limit.
-constexpr tl_param_info kParams[kCount] = {
-    unit_gain("k_x", 0.9, "fraction of the x position error kept after one period"),
-    unit_gain("k_y", 0.9, "fraction of the y position error kept after one period"),
-    unit_gain("k_theta", 0.95, "fraction of the heading error kept after one period"),
-    theta_ez_estimate_param(),
-};
+// The kinematic layer's shared defaults (plugin_glue.hpp), so Table 1 compares the inner layers
+// alone.
+constexpr tl_param_info kParams[kCount] = {TRACKLAB_KINEMATIC_PARAMS};
 
 class LacrKinematic {
  public:

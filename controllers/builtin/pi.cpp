@@ -37,14 +37,10 @@ constexpr tl_param_info explicit_gain(const char* name, const char* unit, const 
   return {name, 0, 0, 1000, unit, help, nullptr, 0};
 }
 
-// Defaults chosen closed-loop on the design model (tests/controllers/ctl_closed_loop_test.cpp):
-// the ZN angular PI (K_p 0.42) is slower than the LACr's inversion, so the heading layer asks a
-// little harder (k_theta = 0.9) to keep position errors comparable.
+// The kinematic layer's shared defaults (plugin_glue.hpp): Table 2 compares the speed loops
+// under the same heading demand (pi used k_theta = 0.9 before, a faster heading layer than lacr's).
 constexpr tl_param_info kParams[kCount] = {
-    unit_gain("k_x", 0.9, "fraction of the x position error kept after one period"),
-    unit_gain("k_y", 0.9, "fraction of the y position error kept after one period"),
-    unit_gain("k_theta", 0.9, "fraction of the heading error kept after one period"),
-    theta_ez_estimate_param(),
+    TRACKLAB_KINEMATIC_PARAMS,
     {"rule", 0, 0, 2, "1",
      "PI tuning on the FOPDT models: zn (Ziegler-Nichols reaction curve), simc, or explicit",
      "zn|simc|explicit", 0},

@@ -29,6 +29,19 @@ constexpr tl_param_info theta_ez_estimate_param() {
           0};
 }
 
+// The kinematic layer's parameters, with the one set of defaults every built-in shares, so a
+// comparison of lacr, lacr-kinematic and pi compares their speed loops alone (the paper's Tables 1
+// and 2 put different inner layers under the same kinematic law, eqs. 14-15). k_theta = 0.9: the
+// paper finds "similar trajectory tracking quality" for its controllers, and at 0.95 pi's ZN
+// angular loop (K_p 0.42) weaves up to 1 m off the square on the Bullet robot
+// (session_closed_loop_test), while at 0.9 all three track it; the price is a faster heading
+// demand, lacr's and lacr-kinematic's e_w ISE ~5x (docs/findings.md). k_x = k_y = 0.9.
+#define TRACKLAB_KINEMATIC_PARAMS                                                       \
+  unit_gain("k_x", 0.9, "fraction of the x position error kept after one period"),      \
+      unit_gain("k_y", 0.9, "fraction of the y position error kept after one period"),  \
+      unit_gain("k_theta", 0.9, "fraction of the heading error kept after one period"), \
+      theta_ez_estimate_param()
+
 // One FOPDT model parameter; names and the paper's values (shared/docs/controllers.md section 3).
 constexpr tl_param_info model_param(const char* name, double default_value, const char* unit,
                                     const char* help) {

@@ -98,6 +98,7 @@ void ArcosBackend::send(const std::vector<std::uint8_t>& f) {
   try {
     io_->write(f, milliseconds(500));
   } catch (const TransportError& e) {
+    link_lost_ = e.what();
     fail(std::string("lost the robot while sending: ") + e.what());
   }
 }
@@ -112,6 +113,7 @@ std::optional<Packet> ArcosBackend::receive(clock::time_point deadline) {
     try {
       n = io_->read(buf, std::max(left, milliseconds(1)));
     } catch (const TransportError& e) {
+      link_lost_ = e.what();
       fail(std::string(handshaking_ ? "the robot closed the connection during the handshake (is "
                                       "another client connected?): "
                                     : "lost the robot: ") +
@@ -174,6 +176,8 @@ void ArcosBackend::handshake() {
   opt_.print("connected to " + identity_.name + " (" + identity_.robot_class + " " +
              identity_.subclass + ") on " + where);
 
+  // Lockstep from before OPEN, so the world waits for this client from its first report on.
+  if (opt_.lockstep) send(command(cmd::kStep, 0));
   send(command(cmd::kOpen));
   // CONFIG every 200 ms until it arrives or config_timeout passes.
   bool have_config = false;
@@ -220,6 +224,7 @@ void ArcosBackend::handshake() {
   if (opt_.reset_odometry) send(command(cmd::kSetO));
   send(command(cmd::kVel, 0));
   send(command(cmd::kRVel, 0));
+  if (opt_.lockstep) send(command(cmd::kStep, 3));  // the three reports awaited below
   // Skip the reports produced before SETO took effect; fail if none come at all.
   have_pos_ = false;
   for (int i = 0; i < 2; ++i) {
@@ -302,6 +307,9 @@ void ArcosBackend::advance(double period) {
   auto cycles =
       std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(period / sip_cycle_)));
   const std::uint64_t target = sip_count_ + cycles;
+  // After this period's commands: the lockstep world may now run to the period's last report.
+  if (opt_.lockstep && !opt_.dry_run)
+    send(command(cmd::kStep, static_cast<int>(std::min<std::uint64_t>(cycles, 65535))));
   if (opt_.dry_run) {
     sip_count_ = target;
     report_.t = static_cast<double>(sip_count_) * sip_cycle_;
@@ -333,6 +341,9 @@ void ArcosBackend::stop() noexcept {
   if (stopped_) return;
   stopped_ = true;
   if (!opt_.dry_run && !io_) return;
+  // A link already seen dead (read or write failed): whatever is written now reaches no robot.
+  if (!link_lost_.empty())
+    stop_error_ = "the link to the robot is gone (" + link_lost_ + "): the stop could not be sent";
   // Each packet on its own: a dead link must not skip the rest, and nothing may leave here.
   try {
     for (const auto& f : {command(cmd::kVel, 0), command(cmd::kRVel, 0), command(cmd::kEnable, 0),
@@ -344,7 +355,11 @@ void ArcosBackend::stop() noexcept {
           ++stats_.sent;
           io_->write(f, milliseconds(200));
         }
+      } catch (const std::exception& e) {
+        if (stop_error_.empty())
+          stop_error_ = std::string("the stop could not be sent: ") + e.what();
       } catch (...) {
+        if (stop_error_.empty()) stop_error_ = "the stop could not be sent";
       }
     }
     if (io_) io_->close();

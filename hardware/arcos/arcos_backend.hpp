@@ -34,6 +34,7 @@ struct ArcosOptions {
   bool reset_odometry = true;              // SETO after the handshake: odometry starts at 0
   double v_max = 0, w_max = 0;             // m/s, rad/s: further caps below CONFIG's (0 = none)
   bool dry_run = false;                    // print the packets, decoded; open nothing
+  bool lockstep = false;  // `serve --lockstep`: STEP after each period (others ignore it)
   std::function<void(const std::string&)> print;  // dry-run and log lines; default: stderr
 };
 
@@ -56,6 +57,7 @@ class ArcosBackend : public Backend {
   // Waits for the motor reports covering `period` (at least one); t advances by SIP cycles.
   void advance(double period) override;
   void stop() noexcept override;  // VEL 0, RVEL 0, ENABLE 0, CLOSE; idempotent
+  std::string stop_error() const override { return stop_error_; }
 
   struct Stats {
     std::uint64_t reports = 0;        // SIPs decoded
@@ -94,6 +96,8 @@ class ArcosBackend : public Backend {
   bool wrote_this_period_ = false;
   double last_pulse_ = -1e9;
   bool stopped_ = false;
+  std::string link_lost_;   // why the link failed, once a read or write on it has
+  std::string stop_error_;  // why stop() could not reach the robot
   bool handshaking_ = false;
 };
 

@@ -234,6 +234,8 @@ std::string command_name(std::uint8_t id) {
       return "DHEAD";
     case cmd::kConfig:
       return "CONFIG";
+    case cmd::kStep:
+      return "STEP";
     case cmd::kEncoder:
       return "ENCODER";
     case cmd::kSetRvDir:

@@ -26,6 +26,9 @@ inline constexpr std::uint8_t kPulse = 0, kSync0 = 0, kOpen = 1, kSync1 = 1, kCl
                               kEncoder = 19, kSetRvDir = 20, kRVel = 21, kSetRa = 23, kSonar = 28,
                               kStop = 29, kVel2 = 32, kHostBaud = 50, kEStop = 55,
                               kBatteryInfo = 62;
+// tracklab's extension, not ARCOS: STEP n lets a `serve --lockstep` world advance n more report
+// cycles. An ARCOS robot ignores the unknown ID, so a client may send it to any robot.
+inline constexpr std::uint8_t kStep = 200;
 }  // namespace cmd
 
 // Packet types, robot to client.

@@ -238,6 +238,22 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
       robot_.keepalive();
       break;
     }
+    case cmd::kStep:
+      // Simulation control, not a motion command: it does not feed the watchdog.
+      if (!need_int()) break;
+      if (a.value < 0) {
+        ++counters_.malformed;
+        break;
+      }
+      if (!allow_lockstep_) {
+        if (log_ && !told_no_lockstep_) log_("ignored STEP: this server runs without --lockstep");
+        told_no_lockstep_ = true;
+        break;
+      }
+      if (!lockstep_ && log_) log_("lockstep: the world waits for this client's STEP");
+      lockstep_ = true;
+      granted_ += static_cast<std::uint64_t>(a.value);
+      break;
     case cmd::kSetRvDir:
     case cmd::kBatteryInfo:
       robot_.keepalive();  // accepted, nothing to model
@@ -314,7 +330,11 @@ struct Server::Slot {
   std::unique_ptr<Transport> conn;
   std::unique_ptr<Session> session;
   bool serial = false;
-  std::vector<std::uint8_t> out;
+  std::vector<std::uint8_t> out;        // the output queue: bytes the client has not taken yet
+  int pending_baud = -1;                // a HOSTBAUD rate to switch to once the queue is sent
+  SteadyClock::time_point since;        // when this session began
+  SteadyClock::time_point last_packet;  // when it last sent a valid packet
+  std::uint64_t packets_seen = 0;
   RobotStatus status;
   std::string name() const {
     return "robot " + std::to_string(index) +
@@ -326,8 +346,15 @@ Server::Server(ServedWorld& world, ServerOptions options)
     : world_(world), opt_(std::move(options)) {
   if (!opt_.log)
     opt_.log = [](const std::string& s) { std::fprintf(stderr, "serve: %s\n", s.c_str()); };
+  if (!opt_.clock) opt_.clock = [] { return SteadyClock::now(); };
   if (!(opt_.speed > 0) || !std::isfinite(opt_.speed))
     throw std::invalid_argument("--speed must be a positive number");
+  if (!(opt_.handshake_timeout > 0) || !std::isfinite(opt_.handshake_timeout))
+    throw std::invalid_argument("--handshake-timeout must be a positive number of seconds");
+  if (!(opt_.idle_timeout > 0) || !std::isfinite(opt_.idle_timeout))
+    throw std::invalid_argument("--idle-timeout must be a positive number of seconds");
+  if (opt_.max_queue < 1024)
+    throw std::invalid_argument("the output queue must hold at least 1024 bytes (a few reports)");
   for (std::size_t i = 0; i < world_.robot_count(); ++i) {
     auto s = std::make_unique<Slot>();
     s->index = i;
@@ -337,8 +364,11 @@ Server::Server(ServedWorld& world, ServerOptions options)
 }
 
 Server::~Server() {
-  for (auto& s : slots_)
-    if (s->conn) s->robot->command({0, 0});
+  for (auto& s : slots_) {
+    if (!s->conn) continue;
+    s->robot->command({0, 0});
+    opt_.log(s->name() + ": commanded to stop: the server is shutting down");
+  }
 }
 
 int Server::listen_tcp(std::size_t robot, const std::string& host, int port) {
@@ -349,14 +379,23 @@ int Server::listen_tcp(std::size_t robot, const std::string& host, int port) {
   return s.status.port;
 }
 
+void Server::new_session(Slot& s, bool serial) {
+  auto& slot = s;
+  s.session = std::make_unique<Session>(
+      *s.robot, opt_.identity, serial,
+      [this, &slot](const std::string& m) { opt_.log(slot.name() + ": " + m); });
+  s.session->allow_lockstep(opt_.lockstep);
+  s.out.clear();
+  s.pending_baud = -1;
+  s.since = s.last_packet = opt_.clock();
+  s.packets_seen = 0;
+}
+
 void Server::attach_serial(std::size_t robot, std::unique_ptr<Transport> line) {
   Slot& s = *slots_.at(robot);
   s.serial = true;
   s.conn = std::move(line);
-  auto& slot = s;
-  s.session = std::make_unique<Session>(
-      *s.robot, opt_.identity, true,
-      [this, &slot](const std::string& m) { opt_.log(slot.name() + ": " + m); });
+  new_session(s, true);
   ++s.status.clients;
   s.status.connected = true;
 }
@@ -365,6 +404,7 @@ Server::RobotStatus Server::status(std::size_t robot) const {
   const Slot& s = *slots_.at(robot);
   RobotStatus st = s.status;
   st.connected = s.conn != nullptr;
+  st.queued = s.out.size();
   if (s.session) {
     st.rx = s.session->receiver_stats();
     st.counters = s.session->counters();
@@ -385,10 +425,7 @@ void Server::drop(Slot& s, const std::string& why, bool bad_input, bool line_dea
   if (s.serial) {
     // The line stays: a fresh session waits for the next client's SYNC0.
     if (s.conn && !line_dead) {
-      auto& slot = s;
-      s.session = std::make_unique<Session>(
-          *s.robot, opt_.identity, true,
-          [this, &slot](const std::string& m) { opt_.log(slot.name() + ": " + m); });
+      new_session(s, true);
       return;
     }
   }
@@ -398,14 +435,33 @@ void Server::drop(Slot& s, const std::string& why, bool bad_input, bool line_dea
 
 void Server::flush(Slot& s) {
   if (!s.conn) return;
+  if (int b = s.session ? s.session->take_baud_change() : -1; b > 0) s.pending_baud = b;
   try {
-    if (!s.out.empty()) s.conn->write(s.out, std::chrono::milliseconds(500));
-    s.out.clear();
+    // Never waits: what the client does not take now stays queued for the next poll.
+    std::size_t sent = 0;
+    while (sent < s.out.size()) {
+      std::size_t n = s.conn->write_some(std::span(s.out).subspan(sent));
+      if (n == 0) break;
+      sent += n;
+    }
+    s.out.erase(s.out.begin(), s.out.begin() + static_cast<std::ptrdiff_t>(sent));
   } catch (const TransportError& e) {
     drop(s, e.what(), false, true);
     return;
   }
-  if (int b = s.session ? s.session->take_baud_change() : -1; b > 0) {
+  s.status.queue_peak = std::max(s.status.queue_peak, s.out.size());
+  if (s.out.size() > opt_.max_queue) {
+    ++s.status.overflowed;
+    drop(s,
+         "client is not reading (" + std::to_string(s.out.size()) + " bytes queued, limit " +
+             std::to_string(opt_.max_queue) + ")",
+         false, false);
+    return;
+  }
+  // HOSTBAUD takes effect after the bytes before it have left at the old rate.
+  if (s.pending_baud > 0 && s.out.empty()) {
+    const int b = s.pending_baud;
+    s.pending_baud = -1;
     try {
       s.conn->set_baud(b);
       opt_.log(s.name() + ": HOSTBAUD: line now at " + std::to_string(b) + " baud");
@@ -427,12 +483,21 @@ void Server::service(Slot& s) {
     return;
   }
   Session& ss = *s.session;
+  if (ss.packets() != s.packets_seen) {
+    // A serial line's session exists before anyone is on it: its handshake starts with the
+    // first packet, not when the line was opened.
+    if (s.serial && s.packets_seen == 0) s.since = opt_.clock();
+    s.packets_seen = ss.packets();
+    s.last_packet = opt_.clock();
+  }
   if (!ss.drop_reason().empty()) {
     drop(s, ss.drop_reason(), true, false);
     return;
   }
   if (ss.closed()) {
+    const Session* closing = s.session.get();
     flush(s);
+    if (s.session.get() != closing) return;  // the flush itself dropped it (queue overflow)
     drop(s, "client sent CLOSE", false, false);
     return;
   }
@@ -443,13 +508,33 @@ void Server::service(Slot& s) {
   flush(s);
 }
 
+void Server::expire(Slot& s, SteadyClock::time_point now) {
+  if (!s.conn || !s.session) return;
+  // A serial line with nobody on it is not holding anything: only a begun session expires.
+  if (s.serial && s.packets_seen == 0) return;
+  auto secs = [](SteadyClock::duration d) { return std::chrono::duration<double>(d).count(); };
+  char what[96];
+  if (!s.session->open()) {
+    if (secs(now - s.since) < opt_.handshake_timeout) return;
+    std::snprintf(what, sizeof what, "no handshake (SYNC0-2, OPEN) within %g s",
+                  opt_.handshake_timeout);
+  } else {
+    if (secs(now - s.last_packet) < opt_.idle_timeout) return;
+    std::snprintf(what, sizeof what, "no valid packet for %g s", opt_.idle_timeout);
+  }
+  ++s.status.timed_out;
+  drop(s, what, false, false);
+}
+
 void Server::poll_io(std::chrono::milliseconds wait) {
   std::vector<pollfd> fds;
   std::vector<std::pair<Slot*, bool>> who;  // slot, is-listener
   // Connections before listeners: a client that just left is noticed before the next one knocks.
   for (auto& s : slots_) {
     if (s->conn) {
-      fds.push_back({s->conn->fd(), POLLIN, 0});
+      // POLLOUT only while bytes wait: then the client's reading wakes us to send more.
+      short ev = POLLIN | (s->out.empty() ? 0 : POLLOUT);
+      fds.push_back({s->conn->fd(), ev, 0});
       who.emplace_back(s.get(), false);
     }
   }
@@ -460,12 +545,12 @@ void Server::poll_io(std::chrono::milliseconds wait) {
     }
   }
   int r = ::poll(fds.data(), fds.size(), static_cast<int>(std::max<long long>(0, wait.count())));
-  if (r <= 0) return;
-  for (std::size_t i = 0; i < fds.size(); ++i) {
+  for (std::size_t i = 0; r > 0 && i < fds.size(); ++i) {
     if (!fds[i].revents) continue;
     Slot& s = *who[i].first;
     if (!who[i].second) {
-      service(s);
+      if (s.conn && s.conn->fd() == fds[i].fd && (fds[i].revents & POLLOUT)) flush(s);
+      if (s.conn && s.conn->fd() == fds[i].fd && (fds[i].revents & ~POLLOUT)) service(s);
       continue;
     }
     while (auto c = s.listener->accept()) {
@@ -478,14 +563,25 @@ void Server::poll_io(std::chrono::milliseconds wait) {
         continue;  // c closes here
       }
       opt_.log(s.name() + ": client " + c->description() + " connected");
+      c->limit_send_buffer(static_cast<int>(opt_.max_queue));
       s.conn = std::move(c);
-      auto& slot = s;
-      s.session = std::make_unique<Session>(
-          *s.robot, opt_.identity, false,
-          [this, &slot](const std::string& m) { opt_.log(slot.name() + ": " + m); });
+      new_session(s, false);
       ++s.status.clients;
     }
   }
+  const auto now = opt_.clock();
+  for (auto& s : slots_) expire(*s, now);
+}
+
+bool Server::can_step() const {
+  if (!opt_.lockstep) return true;
+  bool any_open = false;
+  for (const auto& s : slots_) {
+    if (!s->session) continue;
+    if (s->session->holds_world()) return false;
+    any_open = any_open || s->session->open();
+  }
+  return any_open;
 }
 
 void Server::step() {
@@ -499,27 +595,36 @@ void Server::step() {
 }
 
 void Server::run(const std::atomic<bool>& stop) {
-  using clock = std::chrono::steady_clock;
   const double dt = world_.step_period();
-  auto wall0 = clock::now();
+  auto wall0 = opt_.clock();
   double sim0 = world_.time();
   // The only wall clock in the simulation's path: it paces how fast simulated time may run.
   while (!stop.load()) {
-    double target = sim0 + std::chrono::duration<double>(clock::now() - wall0).count() * opt_.speed;
+    double target = sim0 + std::chrono::duration<double>(opt_.clock() - wall0).count() * opt_.speed;
     int steps = 0;
+    bool held = false;
     while (world_.time() + dt <= target + 1e-12) {
+      if (!can_step()) {
+        held = true;
+        break;
+      }
       step();
       if (++steps >= 1000) break;  // keep I/O serviced even when behind
     }
-    if (target - world_.time() > 1.0) {
+    if (held || !can_step()) {
+      // Held in lockstep: the pace starts again from here, so a release is not a burst.
+      wall0 = opt_.clock();
+      sim0 = world_.time();
+    } else if (target - world_.time() > 1.0) {
       opt_.log("falling behind by " + std::to_string(target - world_.time()) +
                " s of simulated time; resetting the pace (try a lower --speed)");
-      wall0 = clock::now();
+      wall0 = opt_.clock();
       sim0 = world_.time();
     }
     double ahead = world_.time() + dt - target;  // sim seconds until the next step is due
     auto wait = std::chrono::milliseconds(
         static_cast<long long>(std::clamp(ahead / opt_.speed * 1000, 0.0, 10.0)));
+    if (held) wait = std::chrono::milliseconds(10);  // woken early by the client's STEP
     poll_io(wait);
   }
 }

@@ -1,5 +1,7 @@
 // The simulator as an ARCOS robot: each robot of a ServedWorld on its own TCP port (or serial
-// line), one client at a time, SIPs every report period, paced in simulated time.
+// line), one client at a time, SIPs every report period, paced in simulated time. No client can
+// stall the others (writes never block; a client that does not read is dropped) or hold a robot
+// (a handshake deadline and an idle time close silent connections).
 #pragma once
 
 #include <atomic>
@@ -45,6 +47,16 @@ class Session {
   std::uint64_t garbage_since_last_packet() const {
     return rx_.stats().dropped_bytes - dropped_at_last_packet_;
   }
+  // Valid packets handled so far (commands, unknown and malformed alike): the link is alive.
+  std::uint64_t packets() const {
+    return counters_.commands + counters_.unknown + counters_.malformed;
+  }
+  // Lets STEP put this session in lockstep (`serve --lockstep`); otherwise STEP is ignored.
+  void allow_lockstep(bool on) { allow_lockstep_ = on; }
+  bool lockstep() const { return lockstep_; }  // the client asked for lockstep with STEP
+  // True while the world must wait for this client: in lockstep, not yet OPEN or every report
+  // it asked for (STEP) already sent.
+  bool holds_world() const { return lockstep_ && (!open() || counters_.reports >= granted_); }
 
  private:
   enum class State { kSync0, kSync1, kSync2, kReady, kOpen, kClosed };
@@ -71,14 +83,38 @@ class Session {
   int encoder_mode_ = 0;
   std::uint16_t sonar_flags_ = 0;
   bool estopped_ = false;
+  bool allow_lockstep_ = false, lockstep_ = false, told_no_lockstep_ = false;
+  std::uint64_t granted_ = 0;  // reports the lockstep client has asked for, in all
 };
 
+using SteadyClock = std::chrono::steady_clock;
+
 struct ServerOptions {
-  double speed = 1.0;  // simulated seconds per wall-clock second
+  double speed = 1.0;  // simulated seconds per wall-clock second (in lockstep: at most)
   Identity identity;   // name, class, subclass in the SYNC2 reply
   LogFn log;           // one line per event; default: stderr
   // Bytes of garbage without one valid packet before the connection is dropped as hostile.
   std::size_t garbage_limit = 4096;
+  // Bytes waiting to be sent to one client before it counts as not reading and is dropped; the
+  // kernel's send buffer is capped to the same. 16 KiB is 30 s of the report stream (a 41-byte
+  // SIP and a 14-byte encoder packet every 100 ms, 550 B/s): a client may pause for longer than
+  // ARIA's own 8 s link timeout and catch up, while a client flooding requests without reading
+  // (a 118-byte CONFIG reply each) is cut off after about 140 of them.
+  std::size_t max_queue = 16384;
+  // Wall-clock seconds from connecting to OPEN: clients wait about 1 s for each of the three
+  // SYNC replies, so a client still not open after 5 s is not handshaking and loses the robot.
+  double handshake_timeout = 5.0;
+  // Wall-clock seconds without one valid packet from an open client before it is closed (a
+  // silent client, one stopped mid-packet): ARIA's own 8 s without packets. Clients send at
+  // least a PULSE every 0.5 s; the robot's 2 s watchdog has stopped it long before.
+  double idle_timeout = 8.0;
+  // `serve --lockstep`: simulated time advances only while a client is open, and a client that
+  // sent STEP holds the world at each report until its next STEP. The world is one: while it is
+  // held, every robot waits, so lockstep is for one client (or clients that all send STEP);
+  // clients that never send STEP are served as usual when no STEP client holds the world.
+  bool lockstep = false;
+  // The wall clock for pacing and the link timeouts; default std::chrono::steady_clock.
+  std::function<SteadyClock::time_point()> clock;
 };
 
 class Server {
@@ -96,18 +132,25 @@ class Server {
 
   // Paced loop until stop becomes true: world time follows the steady clock times speed.
   void run(const std::atomic<bool>& stop);
-  // Unpaced pieces, for tests and benchmarks: accept/read/write once, waiting at most `wait`;
-  // and one world step with each session's tick.
+  // Unpaced pieces, for tests and benchmarks: accept/read/write once, waiting at most `wait`
+  // (and close connections past their deadlines); and one world step with each session's tick.
   void poll_io(std::chrono::milliseconds wait);
   void step();
+  // Whether the world may advance now: false in lockstep while no client is open or a lockstep
+  // client holds it.
+  bool can_step() const;
 
   struct RobotStatus {
     int port = 0;  // 0 for a serial line
     bool connected = false;
-    std::uint64_t clients = 0;  // sessions accepted so far
-    std::uint64_t refused = 0;  // second clients turned away
-    std::uint64_t dropped = 0;  // connections dropped for bad input
-    Receiver::Stats rx;         // of the current (or last) session
+    std::uint64_t clients = 0;     // sessions accepted so far
+    std::uint64_t refused = 0;     // second clients turned away
+    std::uint64_t dropped = 0;     // connections dropped for bad input
+    std::uint64_t timed_out = 0;   // connections closed for silence (handshake or idle)
+    std::uint64_t overflowed = 0;  // connections dropped for not reading (queue full)
+    std::size_t queued = 0;        // bytes now waiting to be sent
+    std::size_t queue_peak = 0;    // most bytes ever waiting, over all sessions
+    Receiver::Stats rx;            // of the current (or last) session
     Session::Counters counters;
   };
   RobotStatus status(std::size_t robot) const;
@@ -116,7 +159,9 @@ class Server {
   struct Slot;
   void drop(Slot& s, const std::string& why, bool bad_input, bool line_dead);
   void flush(Slot& s);
-  void service(Slot& s);  // reads and handles what a connection sent
+  void service(Slot& s);                              // reads and handles what a connection sent
+  void expire(Slot& s, SteadyClock::time_point now);  // closes a connection past its deadline
+  void new_session(Slot& s, bool serial);
   ServedWorld& world_;
   ServerOptions opt_;
   std::vector<std::unique_ptr<Slot>> slots_;

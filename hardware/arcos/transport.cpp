@@ -106,6 +106,22 @@ void Transport::write(std::span<const std::uint8_t> bytes, std::chrono::millisec
   }
 }
 
+std::size_t Transport::write_some(std::span<const std::uint8_t> bytes) {
+  if (fd_ < 0) throw TransportError(what_ + ": closed");
+  for (;;) {
+    ssize_t n = socket_ ? ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL | MSG_DONTWAIT)
+                        : ::write(fd_, bytes.data(), bytes.size());
+    if (n >= 0) return static_cast<std::size_t>(n);
+    if (errno == EINTR) continue;
+    if (errno == EAGAIN || errno == EWOULDBLOCK) return 0;
+    throw TransportError(errno_text(what_ + ": write"));
+  }
+}
+
+void Transport::limit_send_buffer(int bytes) {
+  if (socket_ && fd_ >= 0) ::setsockopt(fd_, SOL_SOCKET, SO_SNDBUF, &bytes, sizeof bytes);
+}
+
 std::size_t Transport::read(std::span<std::uint8_t> buf, std::chrono::milliseconds timeout) {
   if (fd_ < 0) throw TransportError(what_ + ": closed");
   for (;;) {

@@ -25,6 +25,12 @@ class Transport {
                      std::chrono::milliseconds timeout = std::chrono::milliseconds(1000));
   // Waits up to `timeout` for bytes; returns how many were read, 0 on timeout; throws on EOF.
   virtual std::size_t read(std::span<std::uint8_t> buf, std::chrono::milliseconds timeout);
+  // Writes what the descriptor takes now, never waiting: the byte count, 0 when it would block.
+  // Throws TransportError when the peer is gone. For a server that must not stall on one client.
+  std::size_t write_some(std::span<const std::uint8_t> bytes);
+  // Sockets only: caps the kernel's send buffer (SO_SNDBUF), so bytes a peer does not read pile
+  // up where the caller can count them rather than in the kernel. Others ignore it.
+  void limit_send_buffer(int bytes);
   // Serial only: changes the line rate (HOSTBAUD); other transports ignore it.
   virtual void set_baud(int /*baud*/) {}
   int fd() const { return fd_; }

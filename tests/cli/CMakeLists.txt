@@ -1,8 +1,8 @@
 # The `tracklab` command run as a user runs it.
-# The ARCOS round trip runs against a server paced by the wall clock: alone, so load from a
-# parallel test does not stretch its command latency.
-set(TRACKLAB_SERIAL_TESTS cli_arcos_test)
-set(cli_tests cli_arcos_test cli_commands_test cli_sweep_test cli_tune_test)
+# The ARCOS round trip runs in lockstep (serve --lockstep): deterministic, so it may run beside
+# other tests.
+set(cli_tests cli_arcos_test cli_commands_test cli_sweep_test cli_tune_test cli_model_test
+              cli_outputs_test)
 tracklab_add_gtests(TESTS ${cli_tests})
 foreach(name ${cli_tests})
   add_dependencies(${name} tracklab tracklab_controllers)
@@ -21,3 +21,19 @@ set_tests_properties(cli_install_runs_away_from_the_source_tree PROPERTIES LABEL
 if(TARGET tracklab_mpi AND MPIEXEC_EXECUTABLE)
   target_compile_definitions(cli_sweep_test PRIVATE TRACKLAB_MPIEXEC="${MPIEXEC_EXECUTABLE}")
 endif()
+# The command's rough edges, run.yaml's provenance and the report page; reads snapshots back
+# through render/.
+tracklab_add_gtests(LIBS tracklab_render TESTS cli_report_test)
+add_dependencies(cli_report_test tracklab tracklab_controllers)
+target_compile_definitions(cli_report_test PRIVATE TRACKLAB_EXE="$<TARGET_FILE:tracklab>")
+# The report page in headless Chromium (label `browser`): images load, the race plays, the
+# screenshot is a page. It skips, and says so, only when chromium is not installed.
+add_executable(cli_report_browser_test cli_report_browser_test.cpp)
+target_link_libraries(cli_report_browser_test PRIVATE tracklab_render tracklab_test_support
+                                                      GTest::gtest GTest::gtest_main)
+target_compile_definitions(cli_report_browser_test PRIVATE TRACKLAB_EXE="$<TARGET_FILE:tracklab>"
+                           TRACKLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(cli_report_browser_test tracklab tracklab_controllers)
+add_test(NAME cli_report_in_browser COMMAND cli_report_browser_test)
+set_tests_properties(cli_report_in_browser PROPERTIES LABELS "cli;browser" TIMEOUT 300
+                     SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

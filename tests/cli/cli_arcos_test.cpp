@@ -1,12 +1,16 @@
 // The same controller, the same command line, the same logs on a robot behind ARCOS: `tracklab
-// run --backend arcos` drives `tracklab serve` over loopback TCP through the paper's square.
+// run --backend arcos --lockstep` drives `tracklab serve --lockstep` over loopback TCP through
+// the paper's square, and `serve` itself: the port it bound, its deadlines, its signals.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -14,25 +18,110 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
+#include "tests/support/command.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
+using tracklab::test::run_command;
+using tracklab::test::slurp;
 using tracklab::test::TempDir;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
 
 namespace {
 
-std::string slurp(const fs::path& f) {
-  std::ifstream in(f);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+// `tracklab serve ARGS` as a child process whose stderr the test reads line by line.
+class Serve {
+ public:
+  explicit Serve(const std::vector<std::string>& args) {
+    int fds[2];
+    if (::pipe(fds) != 0) throw std::runtime_error("pipe");
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      ::dup2(fds[1], STDERR_FILENO);
+      ::close(fds[0]);
+      ::close(fds[1]);
+      std::vector<char*> argv{const_cast<char*>(TRACKLAB_EXE), const_cast<char*>("serve")};
+      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      ::execv(TRACKLAB_EXE, argv.data());
+      ::_exit(127);
+    }
+    ::close(fds[1]);
+    out_ = fds[0];
+    ::fcntl(out_, F_SETFL, ::fcntl(out_, F_GETFL) | O_NONBLOCK);
+  }
+  ~Serve() {
+    if (pid_ > 0 && status_ < 0) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+    ::close(out_);
+  }
+  // Reads stderr until `re` matches a line or `limit` passes; the match, or empty.
+  std::smatch wait_for(const std::regex& re, std::chrono::milliseconds limit) {
+    const auto end = Clock::now() + limit;
+    for (;;) {
+      std::size_t nl;
+      while ((nl = buffer_.find('\n', scanned_)) != std::string::npos) {
+        line_ = buffer_.substr(scanned_, nl - scanned_);
+        scanned_ = nl + 1;
+        std::smatch m;
+        if (std::regex_search(line_, m, re)) return m;
+      }
+      if (Clock::now() > end || !read_some(end)) return {};
+    }
+  }
+  // The kernel-chosen ports, robot 0 first, from the "listening on HOST:PORT" lines.
+  std::vector<int> ports(int robots) {
+    std::vector<int> p;
+    for (int i = 0; i < robots; ++i) {
+      auto m = wait_for(std::regex("robot " + std::to_string(i) +
+                                   " \\(port \\d+\\): listening on 127\\.0\\.0\\.1:(\\d+)"),
+                        20s);
+      if (m.empty()) return {};
+      p.push_back(std::stoi(m[1]));
+    }
+    return p;
+  }
+  // Sends `sig` and waits for the exit; the exit code, -1 if it did not exit by itself in time.
+  int signal_and_wait(int sig, std::chrono::milliseconds limit = 10s) {
+    ::kill(pid_, sig);
+    return wait_exit(limit);
+  }
+  int wait_exit(std::chrono::milliseconds limit) {
+    const auto end = Clock::now() + limit;
+    int st = 0;
+    while (::waitpid(pid_, &st, WNOHANG) == 0) {
+      if (Clock::now() > end) return -1;
+      read_some(Clock::now() + 10ms);
+    }
+    while (read_some(Clock::now() + 10ms)) {
+    }
+    status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    return status_;
+  }
+  const std::string& output() const { return buffer_; }
 
-int run(const std::string& args) {
-  const int status = std::system((std::string(TRACKLAB_EXE) + " " + args).c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+ private:
+  bool read_some(Clock::time_point end) {
+    pollfd p{out_, POLLIN, 0};
+    auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()).count();
+    if (::poll(&p, 1, static_cast<int>(std::max<long long>(ms, 0))) <= 0) return false;
+    char buf[4096];
+    ssize_t n = ::read(out_, buf, sizeof buf);
+    if (n <= 0) return false;
+    buffer_.append(buf, static_cast<std::size_t>(n));
+    return true;
+  }
+  pid_t pid_ = -1;
+  int out_ = -1;
+  int status_ = -1;
+  std::string buffer_, line_;
+  std::size_t scanned_ = 0;
+};
 
 // ISE against odometry, the one source both backends have, from a metrics.json.
 std::array<double, 4> odometry_ise(const fs::path& metrics) {
@@ -47,30 +136,63 @@ std::array<double, 4> odometry_ise(const fs::path& metrics) {
   return out;
 }
 
-TEST(Arcos, SquareThroughTheServerMatchesTheDirectSimulation) {
+// A CSV's data rows (header dropped).
+std::vector<std::string> rows(const std::string& csv) {
+  std::vector<std::string> out;
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) out.push_back(line);
+  return out;
+}
+
+// The first n comma-separated fields of a row.
+std::string head_columns(const std::string& row, int n) {
+  std::size_t at = 0;
+  for (int i = 0; i < n && at != std::string::npos; ++i) at = row.find(',', at + 1);
+  return row.substr(0, at);
+}
+
+// Whether a log row's command (v_cmd, w_cmd: columns 11 and 12) is whole mm/s and deg/s, so
+// VEL and RVEL carry it without rounding.
+bool carried_exactly(const std::string& row) {
+  std::vector<double> f;
+  std::istringstream in(row);
+  std::string x;
+  while (std::getline(in, x, ',')) f.push_back(x.empty() ? 0 : std::stod(x));
+  if (f.size() < 12) return false;
+  const double mm = f[10] * 1000, deg = f[11] * 180 / M_PI;
+  return std::abs(mm - std::round(mm)) < 1e-6 && std::abs(deg - std::round(deg)) < 1e-6;
+}
+
+const std::string kCommon = " --controller lacr --trajectory square --no-plots --out ";
+
+// Runs lacr on the square through `serve --lockstep` into dir/name; the exit code of the run.
+int arcos_run(const fs::path& dir, const std::string& name, std::string* serve_output = nullptr) {
+  // --speed caps the pace only: in lockstep the world waits for the client, whatever the pace.
+  Serve serve({"--listen", "127.0.0.1:0", "--lockstep", "--speed", "1000", "--duration", "300"});
+  const auto ports = serve.ports(1);
+  if (ports.empty()) {
+    ADD_FAILURE() << "serve printed no port:\n" << serve.output();
+    return -1;
+  }
+  const auto r =
+      run_command(TRACKLAB_EXE, "run --backend arcos --lockstep --connect 127.0.0.1:" +
+                                    std::to_string(ports[0]) + kCommon + (dir / name).string());
+  EXPECT_EQ(serve.signal_and_wait(SIGINT), 0) << serve.output();
+  if (serve_output) *serve_output = serve.output();
+  if (r.rc != 0) ADD_FAILURE() << r.output;
+  return r.rc;
+}
+
+TEST(Arcos, LockstepSquareThroughTheServerMatchesTheDirectSimulation) {
   const TempDir tmp("tracklab_arcos");
   const fs::path dir = tmp.path();
-  const std::string port = std::to_string(20000 + getpid() % 20000);
-  const pid_t server = fork();
-  ASSERT_GE(server, 0);
-  if (server == 0) {
-    // Real time, as MobileSim serves: the server is paced by the wall clock, and a command's trip
-    // through the sockets adds its wall-clock milliseconds, times the speed-up, to the latency in
-    // simulated time. At 4x that moved lacr's e_v by up to 20 %; at 1x it is a few ms of 100.
-    execl(TRACKLAB_EXE, TRACKLAB_EXE, "serve", "--listen", ("127.0.0.1:" + port).c_str(), "--speed",
-          "1", "--duration", "120", static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // let it listen
-
-  const std::string common = " --controller lacr --trajectory square --no-plots --out ";
-  const int rc_arcos =
-      run("run --backend arcos --connect 127.0.0.1:" + port + common + (dir / "arcos").string());
-  kill(server, SIGINT);
-  int status = 0;
-  waitpid(server, &status, 0);
-  ASSERT_EQ(rc_arcos, 0);
-  ASSERT_EQ(run("run" + common + (dir / "sim").string()), 0);
+  std::string served;
+  ASSERT_EQ(arcos_run(dir, "arcos", &served), 0);
+  EXPECT_NE(served.find("lockstep: the world waits for this client's STEP"), std::string::npos)
+      << served;
+  ASSERT_EQ(run_command(TRACKLAB_EXE, "run" + kCommon + (dir / "sim").string()).rc, 0);
 
   // Same columns; the hardware log leaves the ground-truth columns empty.
   const std::string log = slurp(dir / "arcos/log.csv");
@@ -80,13 +202,109 @@ TEST(Arcos, SquareThroughTheServerMatchesTheDirectSimulation) {
   const std::string second_row = log.substr(row_start, log.find('\n', row_start) - row_start);
   EXPECT_NE(second_row.find(",,,,"), std::string::npos) << second_row;
 
+  // Lockstep is deterministic: a second run through a second server is the same, byte for byte.
+  ASSERT_EQ(arcos_run(dir, "again"), 0);
+  EXPECT_EQ(slurp(dir / "again/log.csv"), log);
+
+  // Exactly aligned: the served world applies each command at the simulated instant of the
+  // report it answers, as the direct run does, and the direct run's reports are quantised as a
+  // SIP is (mm, 2 pi/4096 rad, mm/s). So the two logs are identical, column for column, until
+  // the first command that VEL (whole mm/s) or RVEL (whole deg/s) cannot carry exactly, and for
+  // two more periods after it: the profile's command latency (0.22 s, 0.32 s) delays its effect.
+  const auto sim_rows = rows(slurp(dir / "sim/log.csv"));
+  const auto arcos_rows = rows(log);
+  ASSERT_EQ(arcos_rows.size(), sim_rows.size());
+  std::size_t first_rounded = 0;
+  while (first_rounded < sim_rows.size() && carried_exactly(sim_rows[first_rounded]))
+    ++first_rounded;
+  ASSERT_LT(first_rounded + 2, sim_rows.size());
+  for (std::size_t k = 0; k <= first_rounded + 2; ++k)
+    EXPECT_EQ(head_columns(arcos_rows[k], 12), head_columns(sim_rows[k], 12)) << "row " << k;
+
+  // After that the protocol's rounding is a perturbation of half a quantum per command, and
+  // lacr's closed loop spreads it (its inner loop differentiates the 1 mm/s speed reports; one
+  // flipped millimetre of x at 3.1 s is where the served run leaves the direct one). The ISE
+  // here is a mean square (eq. 43 divided by t_f), so by the triangle inequality
+  // |sqrt(ISE_a) - sqrt(ISE_s)| <= RMS(e_a - e_s): the question is how far the loop carries a
+  // half-quantum perturbation. Measured on the direct simulation itself: started half a
+  // position quantum (0.5 mm) off in x or y, or half an angle quantum (pi/4096 rad) off in
+  // heading, each way. Once perturbed the runs decorrelate, so the served run, perturbed every
+  // period, lands in the same spread: allowed twice the widest of the six.
   const auto a = odometry_ise(dir / "arcos/metrics.json");
   const auto s = odometry_ise(dir / "sim/metrics.json");
+  std::array<double, 4> spread{};
+  const char* offsets[] = {"x=0.0005",  "x=-0.0005",      "y=0.0005",
+                           "y=-0.0005", "theta=0.000767", "theta=-0.000767"};
+  for (const char* o : offsets) {
+    const fs::path out = dir / ("perturbed-" + std::string(o));
+    ASSERT_EQ(run_command(TRACKLAB_EXE,
+                          "run --set initial_offset." + std::string(o) + kCommon + out.string())
+                  .rc,
+              0);
+    const auto p = odometry_ise(out / "metrics.json");
+    for (int i = 0; i < 4; ++i)
+      spread[i] = std::max(spread[i], std::abs(std::sqrt(p[i]) - std::sqrt(s[i])));
+  }
   const char* names[] = {"e_x", "e_y", "e_v", "e_w"};
   for (int i = 0; i < 4; ++i) {
-    // The link adds the cycle's alignment between report and command; the bound, 20 %.
-    EXPECT_NEAR(a[i], s[i], 0.2 * s[i]) << names[i];
+    const double diff = std::abs(std::sqrt(a[i]) - std::sqrt(s[i]));
+    std::printf("[ measured ] %s ISE: arcos %.5g, sim %.5g; |sqrt diff| %.3g, perturbed %.3g\n",
+                names[i], a[i], s[i], diff, spread[i]);
+    EXPECT_GT(spread[i], 0) << names[i];  // a perturbation that changes nothing tests nothing
+    EXPECT_LE(diff, 2 * spread[i]) << names[i];
   }
+}
+
+// serve prints the port the kernel gave it, closes a silent client after --handshake-timeout,
+// and stops on SIGHUP as on SIGINT, commanding the connected robot to stop first.
+TEST(Arcos, ServeReportsItsPortFreesASilentRobotAndStopsOnHangup) {
+  Serve serve({"--listen", "127.0.0.1:0", "--robots", "2", "--handshake-timeout", "0.3",
+               "--idle-timeout", "0.5", "--physics", "firmware"});
+  const auto ports = serve.ports(2);
+  ASSERT_EQ(ports.size(), 2u) << serve.output();
+  EXPECT_NE(ports[0], ports[1]);
+
+  // A client that connects and says nothing is closed after 0.3 s.
+  const std::string silent =
+      "exec 3<>/dev/tcp/127.0.0.1/" + std::to_string(ports[0]) + "; cat <&3 >/dev/null";
+  const auto t0 = Clock::now();
+  const auto r = run_command("timeout 20 bash -c", "'" + silent + "'");
+  const double took = std::chrono::duration<double>(Clock::now() - t0).count();
+  EXPECT_EQ(r.rc, 0) << "the server never closed the silent client";
+  EXPECT_GE(took, 0.3);
+  EXPECT_LT(took, 5.0);
+  EXPECT_FALSE(
+      serve.wait_for(std::regex("closing connection: no handshake .* within 0.3 s"), 5s).empty())
+      << serve.output();
+
+  // A client that stays connected, open; then SIGHUP.
+  const std::string open_client = "exec 3<>/dev/tcp/127.0.0.1/" + std::to_string(ports[1]) +
+                                  "; printf '\\xfa\\xfb\\x03\\x00\\x00\\x00\\xfa\\xfb\\x03\\x01"
+                                  "\\x00\\x01\\xfa\\xfb\\x03\\x02\\x00\\x02\\xfa\\xfb\\x03\\x01"
+                                  "\\x00\\x01' >&3; while printf '\\xfa\\xfb\\x03\\x00\\x00\\x00'"
+                                  " >&3 2>/dev/null; do sleep 0.1; done";
+  FILE* client = popen(("bash -c \"" + open_client + "\" >/dev/null 2>&1").c_str(), "r");
+  ASSERT_NE(client, nullptr);
+  EXPECT_FALSE(serve.wait_for(std::regex("robot 1 .* client .* connected"), 10s).empty())
+      << serve.output();
+  EXPECT_EQ(serve.signal_and_wait(SIGHUP), 0) << serve.output();
+  EXPECT_NE(serve.output().find("robot 1 (port " + std::to_string(ports[1]) +
+                                "): commanded to stop: the server is shutting down"),
+            std::string::npos)
+      << serve.output();
+  EXPECT_NE(serve.output().find("serve: stopped"), std::string::npos) << serve.output();
+  pclose(client);  // its writes fail once the server is gone: the loop ends
+}
+
+TEST(Arcos, ServeHelpStatesTheDeadlines) {
+  const auto r = run_command(TRACKLAB_EXE, "serve --help");
+  EXPECT_EQ(r.rc, 0);
+  EXPECT_NE(r.output.find("--handshake-timeout"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--idle-timeout"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--lockstep"), std::string::npos) << r.output;
+  // The defaults, 5 s and 8 s, are printed with the flags.
+  EXPECT_TRUE(std::regex_search(r.output, std::regex("--handshake-timeout[^\\n]*=5\\b")));
+  EXPECT_TRUE(std::regex_search(r.output, std::regex("--idle-timeout[^\\n]*=8\\b")));
 }
 
 }  // namespace

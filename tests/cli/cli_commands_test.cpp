@@ -153,7 +153,16 @@ TEST_F(Cli, InterruptKeepsTheLogAndMarksMetrics) {
     _exit(127);
   }
   // Wait until the run is under way (its temporary log exists), then interrupt it.
-  for (int i = 0; i < 600 && !fs::exists(dir_ / "a/log.csv.tmp"); ++i)
+  auto logging = [&] {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir_ / "a", ec)) {
+      const std::string n = e.path().filename().string();
+      if (n.rfind("log.csv.", 0) == 0 && n.size() > 4 && n.substr(n.size() - 4) == ".tmp")
+        return true;
+    }
+    return false;
+  };
+  for (int i = 0; i < 600 && !logging(); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   kill(pid, SIGINT);
@@ -164,7 +173,7 @@ TEST_F(Cli, InterruptKeepsTheLogAndMarksMetrics) {
   const std::string log = slurp(dir_ / "a/log.csv");
   EXPECT_GT(std::count(log.begin(), log.end(), '\n'), 2) << "rows were logged";
   EXPECT_NE(slurp(dir_ / "a/metrics.json").find("\"interrupted\": true"), std::string::npos);
-  EXPECT_FALSE(fs::exists(dir_ / "a/log.csv.tmp"));
+  EXPECT_FALSE(logging()) << "no temporary log left";
 }
 
 // Recording splits each control period into frames; the physics steps are the same, so the log

@@ -25,6 +25,7 @@ for t in table1-square table2-square table2-circle; do
   for f in ise.csv ise.json; do [ -s "out/$t/$f" ] || fail "missing out/$t/$f"; done
 done
 [ -s out/report.txt ] || fail "missing out/report.txt"
+[ -s out/index.html ] || fail "missing out/index.html (the report page)"
 # The runs record the installed robot files, never the source tree's.
 grep -q "urdf: $prefix/share/tracklab/robots/pioneer3dx/pioneer3dx.urdf" out/table1-square/lacr/run.yaml ||
   fail "run.yaml does not name the installed URDF: $(grep urdf out/table1-square/lacr/run.yaml)"

@@ -24,7 +24,7 @@ ctl_test_plugin(no_compute plugins/variants.c VARIANT_NO_COMPUTE)
 file(WRITE ${CTL_TEST_PLUGIN_DIR}/libtracklab_not_elf.so "this is not an ELF file\n")
 
 set(ctl_tests ctl_builtin_test ctl_cli_test ctl_closed_loop_test ctl_loader_test
-  ctl_concurrent_test)
+  ctl_concurrent_test ctl_lacr_options_test)
 tracklab_add_gtests(LIBS tracklab_experiment TESTS ${ctl_tests})
 foreach(name ${ctl_tests})
   add_dependencies(${name} tracklab_controllers ${ctl_test_plugins})

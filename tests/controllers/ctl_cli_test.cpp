@@ -4,6 +4,8 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "apps/cli/commands.hpp"
 #include "experiment/controller_plugin.hpp"
@@ -28,6 +30,19 @@ std::string run(std::vector<std::string> args) {
   return captured.str();
 }
 
+// Whether a line of `out` starts with `fields`, split on runs of spaces (columns are padded to
+// the widest entry of their table, so the spacing is not fixed).
+bool has_row(const std::string& out, const std::vector<std::string>& fields) {
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);) {
+    std::istringstream words(line);
+    std::vector<std::string> got;
+    for (std::string w; got.size() < fields.size() && words >> w;) got.push_back(w);
+    if (got == fields) return true;
+  }
+  return false;
+}
+
 TEST(ControllersCommand, ListsTheBuiltInsWithParametersDefaultsRangesAndUnits) {
   unsetenv("TRACKLAB_PLUGIN_PATH");
   const std::string out = run({"controllers"});
@@ -35,9 +50,9 @@ TEST(ControllersCommand, ListsTheBuiltInsWithParametersDefaultsRangesAndUnits) {
                         "default", "range", "unit"})
     EXPECT_NE(out.find(s), std::string::npos) << s << " missing in:\n" << out;
   // One row each, checked field by field: name, default, range, unit.
-  EXPECT_NE(out.find("t0_w               0.32     (0, 100]  s"), std::string::npos) << out;
+  EXPECT_TRUE(has_row(out, {"t0_w", "0.32", "(0,", "100]", "s"})) << out;
   // A choice shows its default by name and its choices as the range.
-  EXPECT_NE(out.find("rule               zn       zn|simc|explicit"), std::string::npos) << out;
+  EXPECT_TRUE(has_row(out, {"rule", "zn", "zn|simc|explicit"})) << out;
   EXPECT_EQ(out.find("faulty"), std::string::npos);  // test plugins live elsewhere
 }
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "experiment/scenario.hpp"
+#include "robot/profile.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace tracklab {
@@ -173,9 +174,10 @@ TEST_F(RobotVariation, BadValuesAreRefusedNamingTheKey) {
 }
 
 TEST_F(RobotVariation, EveryProfileNumberIsAScenarioKey) {
-  // Each numeric key of the profile set to a value inside every range it could have ((0, 1] is
-  // the narrowest). Keys bound to a partner move with it (a maximum with its ceiling, the stall
-  // duty with the PWM limit); servo_rate and report_period must stay a whole number apart.
+  // Each numeric key of the profile set to the first of a few values its plausible range takes
+  // (0.5 fits most; the battery has a 1 V floor, a rotor's inertia is small). Keys bound to a
+  // partner move with it (a maximum with its ceiling, the stall duty with the PWM limit);
+  // servo_rate and report_period must stay a whole number apart.
   const std::vector<std::string> keys = profile_number_keys();
   ASSERT_EQ(keys.size(),
             38u);  // motor 8, firmware 24, models 2 x 3 (robots/pioneer3dx/profile.yaml)
@@ -185,11 +187,24 @@ TEST_F(RobotVariation, EveryProfileNumberIsAScenarioKey) {
       {"firmware.rot_vel_top", "firmware.rot_vel_max"}};
   for (const std::string& key : keys) {
     if (key == "firmware.servo_rate" || key == "firmware.report_period") continue;
-    std::vector<std::string> sets{"robot." + key + "=0.5"};
-    if (partner.contains(key)) sets.push_back("robot." + partner.at(key) + "=0.5");
+    std::string v;  // the first candidate its range takes
+    for (const char* candidate : {"0.5", "1", "2", "0.01", "1e-4", "1e-6"}) {
+      RobotProfile probe;
+      try {
+        set_profile_number(probe, key, std::stod(candidate));
+      } catch (const std::invalid_argument&) {
+        continue;
+      }
+      v = candidate;
+      break;
+    }
+    ASSERT_FALSE(v.empty()) << key << ": none of the candidates is in its range";
+    const double value = std::stod(v);
+    std::vector<std::string> sets{"robot." + key + "=" + v};
+    if (partner.contains(key)) sets.push_back("robot." + partner.at(key) + "=" + v);
     Scenario s;
     ASSERT_NO_THROW(s = load(sets)) << sets.front();
-    EXPECT_EQ(s.robot.profile_overrides.at(key), 0.5) << key;
+    EXPECT_EQ(s.robot.profile_overrides.at(key), value) << key;
   }
   // The two that must agree, moved together: 100 Hz servo, 0.05 s report = 5 servo periods.
   EXPECT_NO_THROW(load({"robot.firmware.servo_rate=100", "robot.firmware.report_period=0.05"}));

@@ -41,7 +41,8 @@ TEST_F(AtomicFileTest, StreamsLargeContentAndAppearsOnlyOnCommit) {
   std::string expected;
   {
     AtomicFile f(p);
-    EXPECT_EQ(f.temp_path(), dir_ / "log.csv.tmp");
+    EXPECT_EQ(f.temp_path().parent_path(), dir_);  // a name of its own beside the target
+    EXPECT_TRUE(is_temporary_of(f.temp_path().filename().string(), "log.csv"));
     for (int i = 0; i < 20000; ++i) {  // ~250 kB: several buffer flushes
       std::string row = std::to_string(i) + ",0.1,0.2\n";
       f.write(row);

@@ -1,7 +1,11 @@
 # ARCOS protocol, transports, server and client backend, on tracklab_hardware alone; the
 # end-to-end test (arcos_sim_e2e_test) serves the Bullet robot through the session layer.
+# arcos_server_test checks that a good client keeps its 100 ms wall-clock report cycle beside
+# misbehaving ones (the fault as filed is a wall-clock stall): it runs alone.
+set(TRACKLAB_SERIAL_TESTS arcos_server_test)
 tracklab_add_gtests(LIBS tracklab_hardware
-  TESTS arcos_loopback_test arcos_protocol_test arcos_session_test arcos_transport_test)
+  TESTS arcos_loopback_test arcos_protocol_test arcos_server_test arcos_session_test
+        arcos_transport_test)
 tracklab_add_gtests(LIBS tracklab_session TESTS arcos_sim_e2e_test)
 # The receiver fuzz target: built straight with clang++ (libFuzzer needs clang, the project may
 # be built with gcc), then a bounded run over the committed seed corpus as a ctest.

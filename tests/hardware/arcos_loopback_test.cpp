@@ -23,6 +23,17 @@ namespace {
 using namespace std::chrono_literals;
 using Bytes = std::vector<std::uint8_t>;
 
+// Polls `pred` until it holds or `limit` passes (a deadline, not a guess at how long it takes).
+template <class Pred>
+bool wait_until(Pred pred, std::chrono::milliseconds limit = 5000ms) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(2ms);
+  }
+  return true;
+}
+
 // The server on its own thread; status is read only after stop() joined it.
 struct ServerThread {
   testing::RampRobot robot;
@@ -97,9 +108,8 @@ TEST(ArcosLoopback, HandshakeLimitsAndMotionAtTheCommandedSpeed) {
   EXPECT_NEAR(at2.battery, 12.6, 1e-9);
   b.stop();
   EXPECT_TRUE(b.stopped());
-  std::this_thread::sleep_for(100ms);
-  EXPECT_EQ(st.robot.target().v, 0);  // VEL 0 + CLOSE reached the robot
-  EXPECT_FALSE(st.robot.enabled());
+  // VEL 0 + CLOSE reach the robot.
+  EXPECT_TRUE(wait_until([&] { return st.robot.target().v == 0 && !st.robot.enabled(); }));
 }
 
 TEST(ArcosLoopback, CommandsAreClampedToTheLimits) {
@@ -111,7 +121,7 @@ TEST(ArcosLoopback, CommandsAreClampedToTheLimits) {
   EXPECT_DOUBLE_EQ(b.limits().v_max, 0.4);
   b.write({5.0, -50.0});
   b.advance(0.1);
-  std::this_thread::sleep_for(50ms);
+  EXPECT_TRUE(wait_until([&] { return st.robot.target().v == 0.4; }));
   EXPECT_DOUBLE_EQ(st.robot.target().v, 0.4);
   EXPECT_NEAR(st.robot.target().w, -97 * std::numbers::pi / 180, 1e-9);
 }

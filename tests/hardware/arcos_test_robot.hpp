@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <mutex>
+#include <vector>
 
 #include "hardware/arcos/served_robot.hpp"
 
@@ -130,6 +132,26 @@ class RampRobot : public ServedRobot, public ServedWorld {
   double last_command_ = 0;
   double v_max_ = 1.0, w_max_ = 1.7, accel_ = 0.3, decel_ = 0.3;
   int commands_ = 0;
+};
+
+// N RampRobots stepped together: a world where one client's robot can be watched while another
+// client misbehaves on its neighbour.
+class RampWorld : public ServedWorld {
+ public:
+  explicit RampWorld(int n) {
+    for (int i = 0; i < n; ++i) robots_.push_back(std::make_unique<RampRobot>());
+  }
+  std::size_t robot_count() const override { return robots_.size(); }
+  ServedRobot& robot(std::size_t i) override { return *robots_.at(i); }
+  RampRobot& ramp(std::size_t i) { return *robots_.at(i); }
+  double time() const override { return robots_.front()->time(); }
+  double step_period() const override { return RampRobot::kDt; }
+  void advance() override {
+    for (auto& r : robots_) r->advance();
+  }
+
+ private:
+  std::vector<std::unique_ptr<RampRobot>> robots_;
 };
 
 }  // namespace tracklab::arcos::testing

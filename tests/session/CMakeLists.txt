@@ -15,3 +15,8 @@ tracklab_add_gtests(LIBS tracklab_session tracklab_physics TESTS session_robot_v
 # The tuner: its parser and search over a stand-in runner, then short runs on the Bullet robot.
 tracklab_add_gtests(LIBS tracklab_session TESTS session_tune_test)
 add_dependencies(session_tune_test tracklab_controllers)
+# The report page: escaping, relative links, the comparison's table beside the paper's.
+tracklab_add_gtests(LIBS tracklab_session TESTS session_report_test)
+# --backend model through make_backend, the scenario's model.* keys and a run's determinism.
+tracklab_add_gtests(LIBS tracklab_session TESTS session_model_backend_test)
+add_dependencies(session_model_backend_test tracklab_controllers)

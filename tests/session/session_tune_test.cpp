@@ -299,7 +299,9 @@ TEST(TuneOnTheRobot, ImprovesOnTheDefaultsDeterministically) {
   };
   const TuneResult r = run(a.path(), 1);
   ASSERT_EQ(r.history[0].status, "complete") << r.history[0].error;
-  EXPECT_EQ(r.history[0].values, (std::vector<double>{0.9, 0.95, 0.7, 0.3}));
+  // The first evaluation is the plugin's defaults: k_x = k_theta = 0.9 (the shared kinematic
+  // layer), k3 0.7, k4 0.3.
+  EXPECT_EQ(r.history[0].values, (std::vector<double>{0.9, 0.9, 0.7, 0.3}));
   EXPECT_LT(r.history[r.best].objective, r.history[0].objective);
   for (const Evaluation& e : r.history)
     for (std::size_t i = 0; i < e.values.size(); ++i) {
