@@ -25,16 +25,6 @@ const ErrorComponents& ise_of(const Metrics& m, bool truth) {
 
 namespace {
 
-struct Row {
-  const char* name;
-  const char* unit;
-  double ErrorComponents::*field;
-};
-constexpr Row kRows[] = {{"e_x", "m^2", &ErrorComponents::e_x},
-                         {"e_y", "m^2", &ErrorComponents::e_y},
-                         {"e_v", "m^2/s^2", &ErrorComponents::e_v},
-                         {"e_w", "rad^2/s^2", &ErrorComponents::e_w}};
-
 std::string number(double v) {
   return format_number(v);
 }
@@ -45,7 +35,7 @@ void write_tables(const Comparison& c, const fs::path& out_dir) {
   for (const auto& col : c.columns) csv << ',' << col.controller;
   csv << '\n';
   for (bool truth : {false, true}) {
-    for (const Row& r : kRows) {
+    for (const IseRow& r : kIseRows) {
       csv << r.name << ',' << r.unit << ',' << (truth ? "truth" : "odometry");
       for (const auto& col : c.columns) {
         const Metrics& m = col.outcome.metrics;
@@ -152,7 +142,7 @@ std::string format_ise_table(const Comparison& c, bool truth,
       o << buf;
     }
   o << '\n';
-  for (const Row& r : kRows) {
+  for (const IseRow& r : kIseRows) {
     std::snprintf(buf, sizeof buf, "%-5s %-10s", r.name, r.unit);
     o << buf;
     for (const auto& col : c.columns) {

@@ -13,6 +13,18 @@
 
 namespace tracklab::session {
 
+// The ISE table's rows, in the paper's order, with their units: the one list every table and
+// page of a comparison prints.
+struct IseRow {
+  const char* name;
+  const char* unit;
+  double ErrorComponents::*field;
+};
+inline constexpr IseRow kIseRows[] = {{"e_x", "m^2", &ErrorComponents::e_x},
+                                      {"e_y", "m^2", &ErrorComponents::e_y},
+                                      {"e_v", "m^2/s^2", &ErrorComponents::e_v},
+                                      {"e_w", "rad^2/s^2", &ErrorComponents::e_w}};
+
 struct ComparisonColumn {
   std::string controller;
   RunOutcome outcome;

@@ -158,16 +158,6 @@ void write_section(std::ostringstream& o, const fs::path& dir, const ReportSecti
   o << "</section>\n";
 }
 
-struct Row {
-  const char* name;
-  const char* unit;
-  double ErrorComponents::*field;
-};
-constexpr Row kRows[] = {{"e_x", "m^2", &ErrorComponents::e_x},
-                         {"e_y", "m^2", &ErrorComponents::e_y},
-                         {"e_v", "m^2/s^2", &ErrorComponents::e_v},
-                         {"e_w", "rad^2/s^2", &ErrorComponents::e_w}};
-
 std::string fixed4(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.4f", v);
@@ -181,7 +171,7 @@ ReportTable ise_table(const Comparison& c, bool truth, const std::vector<ErrorCo
   for (const auto& col : c.columns) t.header.push_back(col.controller);
   if (paper)
     for (const auto& col : c.columns) t.header.push_back("paper " + col.controller);
-  for (const Row& r : kRows) {
+  for (const IseRow& r : kIseRows) {
     std::vector<std::string> row = {r.name, r.unit};
     for (const auto& col : c.columns)
       row.push_back(truth && !col.outcome.metrics.truth
