@@ -28,6 +28,20 @@ std::string format_log_row(const LogRow& r) {
   return line;
 }
 
+const char* status_name(RunStatus s) {
+  switch (s) {
+    case RunStatus::running:
+      return "running";
+    case RunStatus::complete:
+      return "complete";
+    case RunStatus::interrupted:
+      return "interrupted";
+    case RunStatus::failed:
+      return "failed";
+  }
+  return "unknown";
+}
+
 namespace {
 
 bool finite_positive(double v) {

@@ -37,6 +37,8 @@ const char* log_csv_header();
 std::string format_log_row(const LogRow& row);
 
 enum class RunStatus { running, complete, interrupted, failed };
+// Its name as logs, tables and the Python module print it: "running", "complete", ...
+const char* status_name(RunStatus s);
 
 class TrackingRun {
  public:

@@ -112,20 +112,6 @@ void raise_pending(RunContext& ctx) {
   throw e;
 }
 
-const char* status_name(RunStatus s) {
-  switch (s) {
-    case RunStatus::running:
-      return "running";
-    case RunStatus::complete:
-      return "complete";
-    case RunStatus::interrupted:
-      return "interrupted";
-    case RunStatus::failed:
-      return "failed";
-  }
-  return "unknown";
-}
-
 py::dict outcome_dict(const RunOutcome& o) {
   py::dict d;
   d["status"] = status_name(o.status);

@@ -184,19 +184,6 @@ ReportTable ise_table(const Comparison& c, bool truth, const std::vector<ErrorCo
   return t;
 }
 
-const char* status_text(RunStatus s) {
-  switch (s) {
-    case RunStatus::complete:
-      return "complete";
-    case RunStatus::interrupted:
-      return "interrupted";
-    case RunStatus::failed:
-      return "failed";
-    default:
-      return "running";
-  }
-}
-
 }  // namespace
 
 ReportSection comparison_section(const Comparison& c, const fs::path& out_dir,
@@ -209,7 +196,7 @@ ReportSection comparison_section(const Comparison& c, const fs::path& out_dir,
   if (truth) s.tables.push_back(ise_table(c, true, nullptr));
   for (const auto& col : c.columns)
     if (col.outcome.status != RunStatus::complete)
-      s.text += col.controller + ": " + status_text(col.outcome.status) +
+      s.text += col.controller + ": " + status_name(col.outcome.status) +
                 (col.outcome.error.empty() ? "" : ": " + col.outcome.error) + "\n";
   // The comparison's own figures (every curve together) and its video; each run's folder has
   // its own figures too, linked below with its files.
