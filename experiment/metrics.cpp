@@ -135,22 +135,6 @@ std::string metrics_to_json(const Metrics& m) {
     if (!std::isfinite(x)) throw std::runtime_error("metrics: non-finite value in the result");
     return format_number(x);
   };
-  auto str = [](const std::string& s) {
-    std::string out = "\"";
-    for (unsigned char c : s) {
-      if (c == '"' || c == '\\') {
-        out += '\\';
-        out += static_cast<char>(c);
-      } else if (c < 0x20) {
-        char buf[8];
-        std::snprintf(buf, sizeof buf, "\\u%04x", c);
-        out += buf;
-      } else {
-        out += static_cast<char>(c);
-      }
-    }
-    return out + "\"";
-  };
   auto comps = [&](const ErrorComponents& e) {
     return "{\"e_x\": " + num(e.e_x) + ", \"e_y\": " + num(e.e_y) + ", \"e_v\": " + num(e.e_v) +
            ", \"e_w\": " + num(e.e_w) + "}";
@@ -182,7 +166,7 @@ std::string metrics_to_json(const Metrics& m) {
        "{\"v\": \"m^2/s^2\", \"w\": \"rad^2/s^2\", \"dv\": \"m^2/s^2\", \"dw\": \"rad^2/s^2\"}, "
        "\"t_f\": \"s\"},\n";
   j += std::string("  \"interrupted\": ") + (m.interrupted ? "true" : "false") + ",\n";
-  j += "  \"error\": " + (m.error.empty() ? std::string("null") : str(m.error)) + "\n";
+  j += "  \"error\": " + (m.error.empty() ? std::string("null") : json_quoted(m.error)) + "\n";
   return j + "}\n";
 }
 

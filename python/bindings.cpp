@@ -250,7 +250,7 @@ py::dict identify_robot(const std::string& profile_path, IdentifyOptions options
 class ServedSimulation {
  public:
   ServedSimulation(const std::string& listen, int robots, double speed, const std::string& profile,
-                   const std::string& physics, const std::string& name, bool quiet) {
+                   const std::string& physics, const std::string& name, bool quiet, bool lockstep) {
     bad_input_is_value_error([&] {
       if (robots < 1 || robots > 64) throw std::invalid_argument("robots: expected 1 to 64");
       if (!(speed > 0) || !std::isfinite(speed))
@@ -262,6 +262,7 @@ class ServedSimulation {
       arcos::ServerOptions so;
       so.speed = speed;
       so.identity.name = name;
+      so.lockstep = lockstep;
       if (quiet) so.log = [](const std::string&) {};
       server_ = std::make_unique<arcos::Server>(*world_, so);
       for (int i = 0; i < robots; ++i)
@@ -394,14 +395,16 @@ PYBIND11_MODULE(_core, m) {
       "name"_a, "instance"_a, "n"_a);
 
   py::class_<BackendOptions>(m, "BackendOptions")
-      .def(py::init([](const std::string& serial, const std::string& connect, bool dry_run) {
+      .def(py::init([](const std::string& serial, const std::string& connect, bool dry_run,
+                       bool lockstep) {
              BackendOptions o;
              o.serial = serial;
              o.connect = connect;
              o.dry_run = dry_run;
+             o.lockstep = lockstep;
              return o;
            }),
-           "serial"_a = "", "connect"_a = "", "dry_run"_a = false);
+           "serial"_a = "", "connect"_a = "", "dry_run"_a = false, "lockstep"_a = false);
   py::class_<RecordingOptions>(m, "RecordingOptions")
       .def(py::init([](const std::string& video, const std::vector<std::string>& snapshots,
                        const std::string& camera, const std::string& resolution, int fps,
@@ -437,8 +440,9 @@ PYBIND11_MODULE(_core, m) {
 
   py::class_<ServedSimulation>(m, "ServedSimulation")
       .def(py::init<const std::string&, int, double, const std::string&, const std::string&,
-                    const std::string&, bool>(),
-           "listen"_a, "robots"_a, "speed"_a, "profile"_a, "physics"_a, "name"_a, "quiet"_a)
+                    const std::string&, bool, bool>(),
+           "listen"_a, "robots"_a, "speed"_a, "profile"_a, "physics"_a, "name"_a, "quiet"_a,
+           "lockstep"_a = false)
       .def("stop", &ServedSimulation::stop)
       .def_property_readonly("ports", &ServedSimulation::ports)
       .def_property_readonly("host", &ServedSimulation::host)

@@ -44,13 +44,13 @@ void write_tables(const Comparison& c, const fs::path& out_dir) {
       csv << '\n';
     }
   }
-  json << "{\n  \"title\": \"" << c.title << "\",\n  \"index\": \"ISE, paper eq. 43\",\n"
+  json << "{\n  \"title\": " << json_quoted(c.title) << ",\n  \"index\": \"ISE, paper eq. 43\",\n"
        << "  \"units\": {\"e_x\": \"m^2\", \"e_y\": \"m^2\", \"e_v\": \"m^2/s^2\", "
           "\"e_w\": \"rad^2/s^2\"},\n  \"complete\": "
        << (c.complete() ? "true" : "false") << ",\n  \"controllers\": {";
   for (std::size_t i = 0; i < c.columns.size(); ++i) {
     const Metrics& m = c.columns[i].outcome.metrics;
-    json << (i ? "," : "") << "\n    \"" << c.columns[i].controller << "\": {";
+    json << (i ? "," : "") << "\n    " << json_quoted(c.columns[i].controller) << ": {";
     for (bool truth : {false, true}) {
       json << (truth ? ", " : "") << '"' << (truth ? "truth" : "odometry") << "\": ";
       if (truth && !m.truth) {

@@ -124,7 +124,7 @@ class Scenario:
                                  doc="trajectory parameters, defaults filled in")
     T = property(lambda self: self._data.T, doc="control period, s")
     duration = property(lambda self: self._data.duration, doc="run length, s")
-    backend = property(lambda self: self._data.backend, doc="sim or arcos")
+    backend = property(lambda self: self._data.backend, doc="sim (Bullet), model (the FOPDT plant) or arcos (a robot or serve)")
     pose_source = property(lambda self: self._data.pose_source, doc="odometry or truth")
 
     def to_yaml(self):
@@ -380,7 +380,7 @@ class _OutDir:
 
 def run(scenario, controller=None, *, out=None, models=None, video=None, snapshots=(),
         camera="top-down", resolution="1280x720", fps=30, plots=False, connect=None, serial=None,
-        dry_run=False):
+        dry_run=False, lockstep=False):
     """Runs one scenario to its end and returns a RunResult; the GIL is released meanwhile.
 
     scenario    a Scenario (or a scenario file)
@@ -393,6 +393,8 @@ def run(scenario, controller=None, *, out=None, models=None, video=None, snapsho
                 `tracklab run --video FILE.mp4 --snapshot T:FILE.png ...`
     plots       also draw the command's figures into `out`
     connect, serial, dry_run: for backend "arcos": HOST:PORT, a serial device, or print only
+    lockstep    for backend "arcos" against `tracklab serve --lockstep`: the server steps its
+                physics only when told, as `tracklab run --lockstep`
 
     Raises ValueError for a bad scenario, parameter or option (nothing is run), RunError
     (RuntimeError) for a run that failed, and KeyboardInterrupt on Ctrl-C, after stopping the
@@ -406,7 +408,7 @@ def run(scenario, controller=None, *, out=None, models=None, video=None, snapsho
         if instance is not None:
             pyc[name] = instance
     backend = _core.BackendOptions(serial=serial or "", connect=connect or "",
-                                   dry_run=bool(dry_run))
+                                   dry_run=bool(dry_run), lockstep=bool(lockstep))
     rec = _recording(video, snapshots, camera, resolution, fps, plots)
     with _OutDir(out) as d:
         try:
@@ -558,10 +560,10 @@ class Server:
     run(..., connect=...)."""
 
     def __init__(self, listen="127.0.0.1:8101", *, robots=1, speed=1.0, profile=None,
-                 physics="bullet", name="tracklab", quiet=False):
+                 physics="bullet", name="tracklab", quiet=False, lockstep=False):
         self._s = _core.ServedSimulation(listen, int(robots), float(speed),
                                          _os.fspath(profile) if profile else "", physics, name,
-                                         bool(quiet))
+                                         bool(quiet), bool(lockstep))
 
     ports = property(lambda self: list(self._s.ports), doc="bound TCP port of each robot")
     host = property(lambda self: self._s.host, doc="listening address")
@@ -587,17 +589,19 @@ class Server:
 
 
 def serve(listen="127.0.0.1:8101", *, duration=None, robots=1, speed=1.0, profile=None,
-          physics="bullet", name="tracklab", quiet=False):
+          physics="bullet", name="tracklab", quiet=False, lockstep=False):
     """Serves the simulated robot(s) over ARCOS, as `tracklab serve`.
 
     listen   ADDR:PORT of the first robot (port 0: any free one); more robots on the next ports
     physics  "bullet" (full simulation) or "firmware" (drive train only)
-    speed    simulated seconds per wall-clock second
+    speed    simulated seconds per wall-clock second (with lockstep: at most)
+    lockstep as `serve --lockstep`: a client that asks for it (run(..., lockstep=True)) holds
+             the simulation at each report until it has answered, so a slow client loses nothing
     duration None: returns a running Server (use it in a with block, or call stop());
              a number: serves that many wall-clock seconds (Ctrl-C ends it early), then returns
     """
     server = Server(listen, robots=robots, speed=speed, profile=profile, physics=physics,
-                    name=name, quiet=quiet)
+                    name=name, quiet=quiet, lockstep=lockstep)
     if duration is None:
         return server
     try:

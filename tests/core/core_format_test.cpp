@@ -38,5 +38,14 @@ TEST(Split, KeepsEmptyFields) {
   EXPECT_TRUE(split("", ',').empty());
 }
 
+// JSON (RFC 8259, section 7): quote and backslash escaped, control characters below 0x20 as
+// \u00XX; everything else, UTF-8 included, passes through.
+TEST(JsonQuoted, EscapesWhatJsonRequires) {
+  EXPECT_EQ(json_quoted(""), "\"\"");
+  EXPECT_EQ(json_quoted("a \"b\" \\c"), "\"a \\\"b\\\" \\\\c\"");
+  EXPECT_EQ(json_quoted("tab\there\nend"), "\"tab\\u0009here\\u000aend\"");
+  EXPECT_EQ(json_quoted("30\xc2\xb0"), "\"30\xc2\xb0\"");
+}
+
 }  // namespace
 }  // namespace tracklab
