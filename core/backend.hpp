@@ -27,6 +27,8 @@ class GroundTruth {
   virtual ~GroundTruth() = default;
   virtual Pose2 pose() const = 0;    // true pose of the axle centre in the world frame
   virtual Twist2 twist() const = 0;  // true body twist
+  // Whether the robot touched an obstacle during the last advance() (the log's contact column).
+  virtual bool in_contact() const { return false; }
 };
 
 class Backend {

@@ -106,6 +106,7 @@ void MetricsAccumulator::add(const MetricsSample& s) {
     dv_sq_ += (s.v_cmd - prev_.v_cmd) * (s.v_cmd - prev_.v_cmd);
     dw_sq_ += (s.w_cmd - prev_.w_cmd) * (s.w_cmd - prev_.w_cmd);
   }
+  if (s.contact && (n_ == 0 || !prev_.contact)) ++collisions_;
   prev_ = s;
   prev_seen_ = seen;
   prev_truth_ = truth;
@@ -127,6 +128,7 @@ Metrics MetricsAccumulator::result() const {
   }
   m.effort_dv = dv_sq_;
   m.effort_dw = dw_sq_;
+  m.collisions = collisions_;
   return m;
 }
 
@@ -174,13 +176,14 @@ std::string metrics_to_json(const Metrics& m) {
        both([&](const ErrorIndices& i) { return num(i.max_position_error); }) + ",\n";
   j += "  \"control_effort\": {\"v\": " + num(m.effort_v) + ", \"w\": " + num(m.effort_w) +
        ", \"dv\": " + num(m.effort_dv) + ", \"dw\": " + num(m.effort_dw) + "},\n";
+  j += "  \"collisions\": " + std::to_string(m.collisions) + ",\n";
   j += "  \"samples\": " + std::to_string(m.samples) + ",\n";
   j += "  \"t_f\": " + num(m.t_f) + ",\n";
   j += "  \"units\": {\"ise\": " + units("m^2", "m^2/s^2", "rad^2/s^2") +
        ", \"iae\": " + units("m s", "m", "rad") + ", \"itae\": " + units("m s^2", "m s", "rad s") +
        ", \"rms_position_error\": \"m\", \"max_position_error\": \"m\", \"control_effort\": "
        "{\"v\": \"m^2/s^2\", \"w\": \"rad^2/s^2\", \"dv\": \"m^2/s^2\", \"dw\": \"rad^2/s^2\"}, "
-       "\"t_f\": \"s\"},\n";
+       "\"collisions\": \"count\", \"t_f\": \"s\"},\n";
   j += std::string("  \"interrupted\": ") + (m.interrupted ? "true" : "false") + ",\n";
   j += "  \"error\": " + (m.error.empty() ? std::string("null") : str(m.error)) + "\n";
   return j + "}\n";

@@ -36,6 +36,7 @@ struct MetricsSample {
   double v_cmd = 0, w_cmd = 0;                    // commands sent: m/s, rad/s
   MeasuredState seen;                             // what the controller saw
   std::optional<MeasuredState> truth;             // ground truth, when the backend has it
+  bool contact = false;                           // touching an obstacle (simulation only)
 };
 
 // One value per error component.
@@ -58,6 +59,7 @@ struct Metrics {
   std::optional<ErrorIndices> truth;    // against ground truth; absent without one
   double effort_v = 0, effort_w = 0;    // (1/t_f) int v_cmd^2, w_cmd^2 dt
   double effort_dv = 0, effort_dw = 0;  // sum of squared command increments
+  std::size_t collisions = 0;           // contacts with obstacles begun (samples 0 -> 1)
   bool interrupted = false;             // the run stopped early (Ctrl-C)
   std::string error;                    // why the run failed, empty if it did not
 };
@@ -91,6 +93,7 @@ class MetricsAccumulator {
   Errors prev_seen_, prev_truth_, first_seen_, first_truth_;
   Sums seen_, truth_;
   double cmd_v_sq_ = 0, cmd_w_sq_ = 0, dv_sq_ = 0, dw_sq_ = 0;
+  std::size_t collisions_ = 0;
 };
 
 // metrics.json: {"ise": {"truth": {...} | null, "odometry": {...}}, "iae": ..., "itae": ...,

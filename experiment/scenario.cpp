@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
@@ -32,6 +33,9 @@ constexpr auto kLeaves = std::to_array<std::string_view>({"robot.urdf",
                                                           "robot.payload.y",
                                                           "robot.payload.z",
                                                           "world.floor_friction",
+                                                          "world.map",
+                                                          "world.map_wall_height",
+                                                          "world.map_post_size",
                                                           "trajectory.name",
                                                           "controller.name",
                                                           "T",
@@ -95,6 +99,16 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
     for (const Entry& e : out)
       if (e.key == prefix) fail(origin, prefix, "duplicate key (first at " + e.origin + ")");
     out.push_back({prefix, node.Scalar(), origin, false});
+  } else if (node.IsSequence() && prefix == "world.obstacles") {
+    // The one list of a scenario: its items become world.obstacles.0, .1, ... (as --set names
+    // them), each a map of the obstacle's fields.
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      const std::string item = prefix + "." + std::to_string(i);
+      if (!node[i].IsMap())
+        fail(file + ":" + std::to_string(node[i].Mark().line + 1), item,
+             "expected a map {shape: box|cylinder, x, y, ...}");
+      flatten(node[i], item, file, node[i].Mark(), out);
+    }
   } else if (node.IsSequence()) {
     fail(origin, prefix, "expected a value or a map, got a list");
   } else {
@@ -249,11 +263,23 @@ bool operator==(const Scenario& a, const Scenario& b) {
                           ra.wheel_radius_scale == rb.wheel_radius_scale;
   return same_robot && a.robot.urdf == b.robot.urdf && a.robot.profile == b.robot.profile &&
          a.world.floor_friction == b.world.floor_friction &&
+         a.world.obstacles == b.world.obstacles && a.world.map == b.world.map &&
+         a.world.map_options.wall_height == b.world.map_options.wall_height &&
+         a.world.map_options.post_size == b.world.map_options.post_size &&
          a.trajectory.name == b.trajectory.name && a.trajectory.params == b.trajectory.params &&
          a.controller.name == b.controller.name && a.controller.params == b.controller.params &&
          a.T == b.T && a.duration == b.duration && a.pose_source == b.pose_source &&
          same_pose(a.initial_offset, b.initial_offset) && a.backend == b.backend &&
          a.model == b.model;
+}
+
+std::vector<Obstacle> world_obstacles(const Scenario& s) {
+  std::vector<Obstacle> all = s.world.obstacles;
+  if (!s.world.map.empty()) {
+    auto walls = load_aria_map(s.world.map, s.world.map_options);
+    all.insert(all.end(), walls.begin(), walls.end());
+  }
+  return all;
 }
 
 RobotProfile load_robot_profile(const Scenario& s) {
@@ -327,6 +353,7 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
   }
 
   bool have_duration = false;
+  std::map<int, std::map<std::string, const Entry*>> obstacle_entries;  // index -> field -> entry
   std::vector<const Entry*> profile_entries;  // robot.<section>.<key>, checked once all are read
   for (const Entry& e : entries) {
     s.origins[e.key] = e.origin;
@@ -364,6 +391,31 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
     } else if (k == "world.floor_friction") {
       s.world.floor_friction = parse_number(e);
       if (s.world.floor_friction < 0) fail(e, "expected a number >= 0, got '" + e.value + "'");
+    } else if (k == "world.map") {
+      s.world.map = resolve_path(e.value, k, e.origin, e.from_set, ctx);
+    } else if (k == "world.map_wall_height") {
+      s.world.map_options.wall_height = s.world.map_options.post_height = parse_positive(e);
+    } else if (k == "world.map_post_size") {
+      s.world.map_options.post_size = parse_positive(e);
+    } else if (k == "world.obstacles") {
+      fail(e,
+           "expected a list of obstacles, e.g. [{shape: box, x: 2, y: 0, length: 0.5, "
+           "width: 0.5, height: 0.5}]");
+    } else if (k.starts_with("world.obstacles.")) {
+      const std::string rest = k.substr(std::string_view("world.obstacles.").size());
+      const std::size_t dot = rest.find('.');
+      const std::string index = rest.substr(0, dot);
+      if (dot == std::string::npos || index.empty() || index.size() > 4 ||
+          !std::all_of(index.begin(), index.end(), [](unsigned char c) { return std::isdigit(c); }))
+        fail(e, "expected world.obstacles.N.FIELD (N from 0)");
+      const std::string field = rest.substr(dot + 1);
+      constexpr auto kFields = std::to_array<std::string_view>(
+          {"shape", "x", "y", "yaw", "length", "width", "radius", "height"});
+      if (!contains(kFields, field))
+        fail(e,
+             "unknown obstacle field (expected shape, x, y, yaw, length, width, radius, "
+             "height)");
+      obstacle_entries[std::stoi(index)][field] = &e;
     } else if (k == "controller.name") {
       if (e.value.empty()) fail(e, "expected a controller name or a path to a plugin");
       if (e.value.find('/') != std::string::npos || e.value.ends_with(".so"))
@@ -441,6 +493,49 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
                   ", robot.{motor,firmware,models}.<key>, controller.<param>, trajectory.<param>)");
     }
   }
+
+  // Obstacles: numbered from 0 without gaps, each complete for its shape.
+  for (const auto& [index, fields] : obstacle_entries) {
+    const Entry& any = *fields.begin()->second;
+    const std::string item = "world.obstacles." + std::to_string(index);
+    if (index != static_cast<int>(s.world.obstacles.size()))
+      fail(any.origin, item,
+           "obstacles are numbered from 0 without gaps; expected world.obstacles." +
+               std::to_string(s.world.obstacles.size()));
+    Obstacle o;
+    o.height = 0;  // required
+    auto it = fields.find("shape");
+    if (it == fields.end()) fail(any.origin, item, "expected a shape: box or cylinder");
+    if (it->second->value == "box")
+      o.shape = Obstacle::Shape::Box;
+    else if (it->second->value == "cylinder")
+      o.shape = Obstacle::Shape::Cylinder;
+    else
+      fail(*it->second, "expected box or cylinder, got '" + it->second->value + "'");
+    for (const auto& [field, e] : fields) {
+      if (field == "shape") continue;
+      const bool box_only = field == "length" || field == "width" || field == "yaw";
+      if (box_only && o.shape != Obstacle::Shape::Box) fail(*e, "a cylinder has no " + field);
+      if (field == "radius" && o.shape != Obstacle::Shape::Cylinder)
+        fail(*e, "a box has no radius (it has length and width)");
+      double v = parse_number(*e);
+      if (field == "x") o.x = v;
+      if (field == "y") o.y = v;
+      if (field == "yaw") o.yaw = v;
+      if (field == "length") o.length = v;
+      if (field == "width") o.width = v;
+      if (field == "radius") o.radius = v;
+      if (field == "height") o.height = v;
+    }
+    try {
+      validate(o, item);
+    } catch (const std::invalid_argument& error) {
+      throw std::runtime_error(any.origin + ": " + error.what());
+    }
+    s.world.obstacles.push_back(o);
+  }
+  // The map is read now, so a bad one is refused before anything runs.
+  if (!s.world.map.empty()) (void)load_aria_map(s.world.map, s.world.map_options);
 
   if (s.robot.urdf.empty())
     s.robot.urdf = resolve_path(kDefaultUrdf, "robot.urdf", "default", false, ctx);
@@ -529,6 +624,31 @@ std::string to_yaml(const Scenario& s) {
   out << YAML::EndMap;
   out << YAML::Key << "world" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "floor_friction" << YAML::Value << num(s.world.floor_friction);
+  if (!s.world.map.empty()) {
+    out << YAML::Key << "map" << YAML::Value << s.world.map.string();
+    out << YAML::Key << "map_wall_height" << YAML::Value << num(s.world.map_options.wall_height);
+    out << YAML::Key << "map_post_size" << YAML::Value << num(s.world.map_options.post_size);
+  }
+  if (!s.world.obstacles.empty()) {
+    out << YAML::Key << "obstacles" << YAML::Value << YAML::BeginSeq;
+    for (const Obstacle& o : s.world.obstacles) {
+      const bool box = o.shape == Obstacle::Shape::Box;
+      out << YAML::Flow << YAML::BeginMap;
+      out << YAML::Key << "shape" << YAML::Value << (box ? "box" : "cylinder");
+      out << YAML::Key << "x" << YAML::Value << num(o.x);
+      out << YAML::Key << "y" << YAML::Value << num(o.y);
+      if (box) {
+        out << YAML::Key << "yaw" << YAML::Value << num(o.yaw);
+        out << YAML::Key << "length" << YAML::Value << num(o.length);
+        out << YAML::Key << "width" << YAML::Value << num(o.width);
+      } else {
+        out << YAML::Key << "radius" << YAML::Value << num(o.radius);
+      }
+      out << YAML::Key << "height" << YAML::Value << num(o.height);
+      out << YAML::EndMap;
+    }
+    out << YAML::EndSeq;
+  }
   out << YAML::EndMap;
   out << YAML::Key << "trajectory" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "name" << YAML::Value << s.trajectory.name;

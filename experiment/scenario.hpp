@@ -9,6 +9,10 @@
 //   robot.payload.mass [0] kg, robot.payload.x, .y, .z [0] m in the root (axle-centre) frame
 //   robot.wheel_radius_scale [1]: true drive-wheel radius against the URDF's
 //   world.floor_friction [0.8]                        backend [sim]
+//   world.obstacles [none]: a list of {shape: box, x, y, yaw [0], length, width, height} and
+//     {shape: cylinder, x, y, radius, height} (m, rad; --set world.obstacles.0.x=2)
+//   world.map [none]: an ARIA 2D-Map file; its LINES become walls world.map_wall_height [0.5] m
+//     high, its DATA points posts world.map_post_size [0.05] m wide
 //   trajectory.name [square], trajectory.<param> (see sim/trajectory.hpp: size, speed)
 //   controller.name [lacr], controller.<param> (any name: the plugin host validates them)
 //   model.accel_limits, model.report, model.quantise [false], model.odometry_noise [0] sqrt(m),
@@ -29,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "core/obstacle.hpp"
 #include "core/types.hpp"
 #include "experiment/trajectory.hpp"
 #include "robot/model_backend.hpp"
@@ -53,7 +58,10 @@ struct Scenario {
     double wheel_radius_scale = 1;  // true drive-wheel radius / the URDF's
   } robot;
   struct World {
-    double floor_friction = 0.8;  // Coulomb coefficient wheel-floor, 1
+    double floor_friction = 0.8;      // Coulomb coefficient wheel-floor, 1
+    std::vector<Obstacle> obstacles;  // world.obstacles, in order
+    std::filesystem::path map;        // world.map, absolute; empty: none
+    MapOptions map_options;           // wall height, post size for the map
   } world;
   struct TrajectorySpec {
     std::string name = "square";  // a built-in name or csv:/absolute/path
@@ -94,6 +102,10 @@ Scenario load_scenario(const std::filesystem::path& file,
 std::string to_yaml(const Scenario& scenario);
 
 const char* to_string(PoseSource source);
+
+// Every obstacle of the scenario's world: world.obstacles, then world.map's walls and posts.
+// Throws like load_aria_map.
+std::vector<Obstacle> world_obstacles(const Scenario& scenario);
 
 // The scenario's profile: robot.profile loaded, its URDF replaced by robot.urdf and the
 // robot.<section>.<key> overrides applied and validated. Throws like load_profile.

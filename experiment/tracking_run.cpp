@@ -10,13 +10,13 @@ namespace tracklab {
 
 const char* log_csv_header() {
   return "t,x_ref,y_ref,x,y,theta,v,w,v_ref,w_ref,v_cmd,w_cmd,x_true,y_true,theta_true,v_true,"
-         "w_true";
+         "w_true,contact";
 }
 
 std::string format_log_row(const LogRow& r) {
-  const double f[] = {r.t,      r.x_ref,  r.y_ref,      r.x,      r.y,     r.theta,
-                      r.v,      r.w,      r.v_ref,      r.w_ref,  r.v_cmd, r.w_cmd,
-                      r.x_true, r.y_true, r.theta_true, r.v_true, r.w_true};
+  const double f[] = {r.t,      r.x_ref,  r.y_ref,      r.x,      r.y,      r.theta,
+                      r.v,      r.w,      r.v_ref,      r.w_ref,  r.v_cmd,  r.w_cmd,
+                      r.x_true, r.y_true, r.theta_true, r.v_true, r.w_true, r.contact};
   std::string line;
   char buf[32];
   for (std::size_t i = 0; i < std::size(f); ++i) {
@@ -96,6 +96,7 @@ std::optional<LogRow> TrackingRun::step() {
       const Twist2 tw = truth->twist();
       row.x_true = p.x, row.y_true = p.y, row.theta_true = p.theta;
       row.v_true = tw.v, row.w_true = tw.w;
+      row.contact = truth->in_contact() ? 1 : 0;
       if (config_.pose_source == PoseSource::truth) seen = p, seen_twist = tw;
     }
     row.x = seen.x, row.y = seen.y, row.theta = seen.theta;
@@ -126,6 +127,7 @@ std::optional<LogRow> TrackingRun::step() {
     s.seen = {Eigen::Vector2d(row.x, row.y), row.v, row.w};
     if (truth)
       s.truth = MeasuredState{Eigen::Vector2d(row.x_true, row.y_true), row.v_true, row.w_true};
+    s.contact = row.contact == 1;
     metrics_.add(s);
 
     ++n_;

@@ -30,6 +30,7 @@ struct LogRow {
   double v_ref = 0, w_ref = 0;                   // the kinematic layer's references
   double v_cmd = 0, w_cmd = 0;                   // what was sent
   double x_true = none, y_true = none, theta_true = none, v_true = none, w_true = none;
+  double contact = none;  // 1 if the robot touched an obstacle during the period before, else 0
 };
 
 // The header line of log.csv, and one row formatted for it (no trailing newline).

@@ -9,7 +9,15 @@ namespace tracklab {
 
 SimBackend::SimBackend(const RobotProfile& profile, const SimOptions& options)
     : world_(std::make_unique<World>(options.world)),
+      field_(options.obstacles.empty()
+                 ? nullptr
+                 : std::make_unique<ObstacleField>(*world_, options.obstacles)),
       robot_(std::make_unique<SimRobot>(*world_, profile, options.robot)) {}
+
+const std::vector<Obstacle>& SimBackend::obstacles() const {
+  static const std::vector<Obstacle> none;
+  return field_ ? field_->obstacles() : none;
+}
 
 SimBackend::SimBackend(const std::filesystem::path& profile_file, const SimOptions& options)
     : SimBackend(load_profile(profile_file), options) {}
@@ -42,7 +50,13 @@ void SimBackend::advance(double period) {
   if (!std::isfinite(period) || period <= 0)
     throw std::runtime_error("SimBackend::advance: period must be finite and > 0 s, got " +
                              std::to_string(period));
-  for (std::int64_t n = world_->steps_for(period); n > 0; --n) world_->step();
+  contact_ = false;
+  for (std::int64_t n = world_->steps_for(period); n > 0; --n) {
+    world_->step();
+    // Any step of the period in contact counts: a glancing touch between two samples shows too.
+    if (field_ && !contact_)
+      contact_ = !obstacle_contacts(*world_, robot_->body().multibody()).empty();
+  }
 }
 
 void SimBackend::stop() noexcept {

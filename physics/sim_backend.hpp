@@ -8,14 +8,16 @@
 
 #include "core/backend.hpp"
 #include "robot/profile.hpp"
+#include "physics/obstacles.hpp"
 #include "physics/sim_robot.hpp"
 #include "physics/world.hpp"
 
 namespace tracklab {
 
 struct SimOptions {
-  WorldParams world;      // physics step, gravity, floor friction
-  SimRobotOptions robot;  // start pose, tyre and caster friction
+  WorldParams world;                // physics step, gravity, floor friction
+  SimRobotOptions robot;            // start pose, tyre and caster friction
+  std::vector<Obstacle> obstacles;  // static boxes, cylinders, map walls and posts
 };
 
 class SimBackend : public Backend, public GroundTruth {
@@ -38,6 +40,8 @@ class SimBackend : public Backend, public GroundTruth {
   // GroundTruth
   Pose2 pose() const override;
   Twist2 twist() const override;
+  bool in_contact() const override { return contact_; }
+  const std::vector<Obstacle>& obstacles() const;  // as placed in the world
 
   double time() const { return world_->time(); }  // s, physics steps x dt
   World& world() { return *world_; }
@@ -47,7 +51,9 @@ class SimBackend : public Backend, public GroundTruth {
 
  private:
   std::unique_ptr<World> world_;
+  std::unique_ptr<ObstacleField> field_;  // before the robot: removed after it, before the world
   std::unique_ptr<SimRobot> robot_;
+  bool contact_ = false;
 };
 
 }  // namespace tracklab

@@ -26,7 +26,17 @@ std::unique_ptr<Backend> make_backend(const Scenario& s, const Pose2& start_pose
     sim.robot.body.payload_mass = s.robot.payload.mass;
     sim.robot.body.payload_position = {s.robot.payload.x, s.robot.payload.y, s.robot.payload.z};
     sim.robot.wheel_radius_scale = s.robot.wheel_radius_scale;
+    sim.obstacles = world_obstacles(s);
     return std::make_unique<SimBackend>(load_robot_profile(s), sim);
+  }
+  // Obstacles exist only in the Bullet world: the model has no body to stop, and a real robot's
+  // (or a served one's) walls are where that robot is.
+  if (s.backend != "sim" && (!s.world.obstacles.empty() || !s.world.map.empty())) {
+    const std::string key = s.world.map.empty() ? "world.obstacles.0.shape" : "world.map";
+    throw std::runtime_error(s.origin(key) + ": " + key.substr(0, key.find(".0")) +
+                             ": obstacles need --backend sim (the " + s.backend +
+                             " backend has no Bullet world; give them to `tracklab serve "
+                             "--world` for a served robot)");
   }
   if (s.backend == "model") {
     if (!options.serial.empty() || !options.connect.empty() || options.dry_run)

@@ -11,6 +11,7 @@
 #include "render/renderer.hpp"
 #include "render/video.hpp"
 #include "session/run_session.hpp"
+#include "session/scene_shapes.hpp"
 
 namespace tracklab::session {
 
@@ -58,6 +59,8 @@ Snapshot parse_snapshot(const std::string& text) {
   return {t, fs::path(text.substr(colon + 1))};
 }
 
+}  // namespace
+
 render::Shape to_shape(const UrdfMultiBody::PlacedVisual& pv, const fs::path& urdf_dir) {
   render::Shape s;
   const Geometry& g = pv.visual->geometry;
@@ -82,7 +85,23 @@ render::Shape to_shape(const UrdfMultiBody::PlacedVisual& pv, const fs::path& ur
   return s;
 }
 
-}  // namespace
+// The world's obstacles as the renderer's shapes, standing on the floor.
+std::vector<render::Shape> obstacle_shapes(const std::vector<Obstacle>& obstacles) {
+  std::vector<render::Shape> out;
+  out.reserve(obstacles.size());
+  for (const Obstacle& o : obstacles) {
+    render::Shape s;
+    const bool box = o.shape == Obstacle::Shape::Box;
+    s.kind = box ? render::Shape::Kind::box : render::Shape::Kind::cylinder;
+    s.size = box ? Eigen::Vector3d(o.length, o.width, o.height)
+                 : Eigen::Vector3d(o.radius, o.radius, o.height);
+    s.color = {0.55f, 0.5f, 0.45f, 1.0f};  // brick-grey: apart from the robot's colours
+    s.pose = Eigen::Translation3d(o.x, o.y, o.height / 2) *
+             Eigen::AngleAxisd(o.yaw, Eigen::Vector3d::UnitZ());
+    out.push_back(s);
+  }
+  return out;
+}
 
 struct Recording::Impl {
   RecordingOptions options;
@@ -162,6 +181,7 @@ Recording::Recording(const RecordingOptions& options, std::vector<PreparedRun*> 
   const double duration = std::llround(first.config.duration / T) * T;
   for (double t = 0; t <= duration + 1e-9; t += T / 4)
     m.scene.reference.points.push_back(first.reference->position(t));
+  m.scene.world = obstacle_shapes(m.sims.front()->obstacles());  // drawn by every camera
   for (std::size_t i = 0; i < runs.size(); ++i) {
     render::Robot r;
     r.name = runs[i]->scenario.controller.name;

@@ -2,18 +2,42 @@
 // either full Bullet physics or the firmware and motors alone.
 #pragma once
 
+#include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
+#include "core/obstacle.hpp"
 #include "hardware/arcos/served_robot.hpp"
 #include "robot/profile.hpp"
 
 namespace tracklab::session {
 
+// The served world's contents (Bullet only): floor, obstacles, where the first robot starts.
+struct ServedWorldOptions {
+  double floor_friction = 0.9;  // Coulomb coefficient, as physics FloorParams' default
+  std::vector<Obstacle> obstacles;
+  Pose2 start;  // robot i starts 3 m further along y than robot i-1
+  // `serve --out DIR`: DIR/robot-<i>/log.csv, a run's columns once per report period, from the
+  // robot's first client on (x_ref, y_ref repeat the odometry: a served robot has no reference;
+  // v_ref, w_ref and v_cmd, w_cmd are the set-point the firmware was given). Bullet only.
+  std::filesystem::path out;
+  // `serve --video FILE`: the world from the first client's connection on, in simulated time.
+  std::filesystem::path video;
+  std::string camera = "top-down";  // top-down frames the whole world
+  int width = 1280, height = 720, fps = 30;
+};
+
+// Completes serve --out's logs (renamed into place); returns the files written. Throws naming
+// the file on a write error.
+std::vector<std::string> finish_served_world(arcos::ServedWorld& world);
+
 // `robots` copies of the profile's robot in one world; physics is "bullet" (the full simulation,
-// robots 3 m apart along y) or "firmware" (the drive train without Bullet). Throws
-// std::invalid_argument naming --robots or --physics.
+// robots 3 m apart along y, with sonar and bumpers against the obstacles) or "firmware" (the
+// drive train without Bullet, no obstacles). Throws std::invalid_argument naming --robots or
+// --physics.
 std::unique_ptr<arcos::ServedWorld> make_served_world(const RobotProfile& profile, int robots,
-                                                      const std::string& physics);
+                                                      const std::string& physics,
+                                                      const ServedWorldOptions& options = {});
 
 }  // namespace tracklab::session

@@ -316,6 +316,7 @@ std::map<std::string, double> flatten_metrics(const Metrics& m) {
   out["control_effort.w"] = m.effort_w;
   out["control_effort.dv"] = m.effort_dv;
   out["control_effort.dw"] = m.effort_dw;
+  out["collisions"] = static_cast<double>(m.collisions);  // so a sweep or tune can count them
   out["samples"] = static_cast<double>(m.samples);
   out["t_f"] = m.t_f;
   return out;

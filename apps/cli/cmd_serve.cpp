@@ -17,6 +17,7 @@
 #include "apps/cli/commands.hpp"
 #include "apps/cli/options.hpp"
 #include "core/data_path.hpp"
+#include "experiment/scenario.hpp"
 #include "hardware/arcos/server.hpp"
 #include "hardware/arcos/transport.hpp"
 #include "robot/profile.hpp"
@@ -36,6 +37,10 @@ void add_serve_command(CLI::App& app) {
     double handshake_timeout = arcos::ServerOptions{}.handshake_timeout;
     double idle_timeout = arcos::ServerOptions{}.idle_timeout;
     bool lockstep = false;
+    std::string world;  // a scenario YAML: its world (obstacles, map, floor) and start pose
+    std::string out;
+    std::string video, camera = "top-down", resolution = "1280x720";
+    int fps = 30;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub =
@@ -69,6 +74,26 @@ void add_serve_command(CLI::App& app) {
                 "(run --backend arcos --lockstep) holds the world at each report until it has "
                 "sent its command: results independent of the machine's load. Others are served "
                 "as usual; --speed is then a cap");
+  sub->add_option("--world", o->world,
+                  "Scenario YAML whose world the robots live in: world.obstacles, world.map "
+                  "(an ARIA 2D-Map), world.floor_friction; initial_offset is robot 0's start "
+                  "pose (the same files run, compare and sweep take)")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--out", o->out,
+                  "Write DIR/robot-N/log.csv (a run's columns: odometry and ground truth) from "
+                  "each robot's first client to the end; `tracklab plot DIR/robot-0` draws it");
+  sub->add_option("--video", o->video,
+                  "Record the world to FILE.mp4 from the first client's connection, in simulated "
+                  "time (Bullet only)");
+  sub->add_option("--camera", o->camera,
+                  "top-down (the whole world) | follow[:N] | chase[:N] | "
+                  "fixed:PX,PY,PZ:TX,TY,TZ")
+      ->capture_default_str();
+  sub->add_option("--resolution", o->resolution, "Video size WxH (even numbers)")
+      ->capture_default_str();
+  sub->add_option("--fps", o->fps, "Video frames per simulated second")
+      ->check(whole_number_in(1, 1000))
+      ->capture_default_str();
   sub->add_option("--duration", o->duration,
                   "Stop after this many wall-clock seconds (0: run until Ctrl-C)")
       ->check(number_in(0));
@@ -79,7 +104,25 @@ void add_serve_command(CLI::App& app) {
     const std::string profile_path =
         o->profile.empty() ? default_profile_path().string() : o->profile;
     RobotProfile profile = load_profile(profile_path);
-    auto world = session::make_served_world(profile, o->robots, o->physics);
+    session::ServedWorldOptions wo;
+    if (!o->world.empty()) {
+      const Scenario sc = load_scenario(o->world);
+      wo.floor_friction = sc.world.floor_friction;
+      wo.obstacles = world_obstacles(sc);
+      wo.start = sc.initial_offset;
+    }
+    wo.out = o->out;
+    wo.video = o->video;
+    wo.camera = o->camera;
+    wo.fps = o->fps;
+    {
+      char tail = 0;
+      if (std::sscanf(o->resolution.c_str(), "%dx%d%c", &wo.width, &wo.height, &tail) != 2 ||
+          wo.width <= 0 || wo.height <= 0)
+        throw std::invalid_argument("--resolution: expected WxH with positive integers, got '" +
+                                    o->resolution + "'");
+    }
+    auto world = session::make_served_world(profile, o->robots, o->physics, wo);
     arcos::ServerOptions so;
     so.speed = o->speed;
     so.identity.name = o->name;
@@ -111,6 +154,8 @@ void add_serve_command(CLI::App& app) {
       server.run(g_stop);
     }
     // ~Server commands every connected robot to stop.
+    for (const std::string& f : session::finish_served_world(*world))
+      std::fprintf(stderr, "serve: wrote %s\n", f.c_str());
     std::fprintf(stderr, "serve: stopped\n");
   });
 }

@@ -254,6 +254,7 @@ void ArcosBackend::handshake() {
 
 void ArcosBackend::take_report(const MotorReport& m) {
   ++stats_.reports;
+  last_sip_ = m;
   ++sip_count_;
   // Positions are 15-bit counters: accumulate the unwrapped change, never the raw value.
   if (!have_pos_) {
@@ -291,6 +292,12 @@ void ArcosBackend::write(const Twist2& c) {
   double w = std::isfinite(c.w) ? std::clamp(c.w, -limits_.w_max, limits_.w_max) : 0.0;
   send(command(cmd::kVel, units::speed_mm(v)));
   send(command(cmd::kRVel, units::speed_deg(w)));
+  wrote_this_period_ = true;
+}
+
+void ArcosBackend::send_command(std::uint8_t id, int value) {
+  if (stopped_) throw ArcosError("ArcosBackend: send_command after stop()");
+  send(command(id, value));
   wrote_this_period_ = true;
 }
 

@@ -57,6 +57,10 @@ class ArcosBackend : public Backend {
   // Waits for the motor reports covering `period` (at least one); t advances by SIP cycles.
   void advance(double period) override;
   void stop() noexcept override;  // VEL 0, RVEL 0, ENABLE 0, CLOSE; idempotent
+  // Any other ARCOS command as the robot takes it (MOVE 1000, HEAD 90, SONAR 0, ...), for
+  // programs beyond (v, w): sent now, counts as this period's write. Throws after stop().
+  void send_command(std::uint8_t id, int value);
+  const MotorReport& last_sip() const { return last_sip_; }  // sonar, bumpers, flags as sent
   std::string stop_error() const override { return stop_error_; }
 
   struct Stats {
@@ -86,6 +90,7 @@ class ArcosBackend : public Backend {
   ConfigPacket config_;
   RobotLimits limits_;
   RobotReport report_;
+  MotorReport last_sip_;
   Stats stats_;
   double sip_cycle_ = 0.1;
   double distance_factor_ = 1.0;

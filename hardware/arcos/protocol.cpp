@@ -256,6 +256,12 @@ std::string command_name(std::uint8_t id) {
       return "ESTOP";
     case cmd::kBatteryInfo:
       return "BATTERYINFO";
+    case cmd::kPolling:
+      return "POLLING";
+    case cmd::kBumpStall:
+      return "BUMPSTALL";
+    case cmd::kSonarCycle:
+      return "SONAR_CYCLE";
     default:
       return "UNKNOWN(" + std::to_string(id) + ")";
   }

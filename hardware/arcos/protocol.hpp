@@ -26,6 +26,9 @@ inline constexpr std::uint8_t kPulse = 0, kSync0 = 0, kOpen = 1, kSync1 = 1, kCl
                               kEncoder = 19, kSetRvDir = 20, kRVel = 21, kSetRa = 23, kSonar = 28,
                               kStop = 29, kVel2 = 32, kHostBaud = 50, kEStop = 55,
                               kBatteryInfo = 62;
+// Further ARCOS commands the server handles: POLLING (sonar order, string), BUMPSTALL (0..3),
+// SONAR_CYCLE (ms per disc), and ones it accepts without modelling (see server.cpp).
+inline constexpr std::uint8_t kPolling = 3, kBumpStall = 44, kSonarCycle = 48;
 // tracklab's extension, not ARCOS: STEP n lets a `serve --lockstep` world advance n more report
 // cycles. An ARCOS robot ignores the unknown ID, so a client may send it to any robot.
 inline constexpr std::uint8_t kStep = 200;

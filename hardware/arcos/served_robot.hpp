@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 
 #include "core/types.hpp"
 
@@ -19,6 +20,13 @@ struct RobotCaps {
   double ticks_per_m = 0;                     // encoder ticks per metre of rim travel
   double watchdog_timeout = 2.0;              // s
   double report_period = 0.1;                 // s, SIP cycle
+  int sonars = 0;                             // sonar discs, numbered 0.., 8 to an array
+  double sonar_max_range = 5.0;               // m, reported when no echo returns
+};
+
+// Bumper segments pressed, bit i = segment i counted from the robot's left (ARCOS's order).
+struct Bumps {
+  std::uint8_t front = 0, rear = 0;
 };
 
 // One robot as the firmware would see the host's commands. Calls happen at the robot's time.
@@ -37,6 +45,13 @@ class ServedRobot {
   virtual RobotReport report() const = 0;  // latest motor report (odometry, speeds, battery)
   virtual std::int64_t encoder_left() const { return 0; }  // absolute ticks, for ENCODER packets
   virtual std::int64_t encoder_right() const { return 0; }
+  // One ping of sonar disc i now: the range to the nearest echo in m, or caps().sonar_max_range.
+  virtual double sonar_range(int /*disc*/) { return caps().sonar_max_range; }
+  virtual Bumps bumps() const { return {}; }  // bumper segments in contact now
+  // Ground truth where the robot is simulated (axle centre; body-frame v, w), for the log.
+  virtual std::optional<Pose2> true_pose() const { return std::nullopt; }
+  virtual std::optional<Twist2> true_twist() const { return std::nullopt; }
+  virtual void connected() {}  // a client has connected (`serve --out` logs from the first)
 };
 
 // The world the robots live in: one step advances all of them.

@@ -19,6 +19,9 @@ double wrap_pi(double a) {
 }
 
 constexpr double kHeadingGain = 2.0;      // 1/s: HEAD/DHEAD turn rate per rad of error
+constexpr double kMoveGain = 1.5;         // 1/s: MOVE speed per m of distance left
+constexpr double kMoveDone = 0.0005;      // m: MOVE holds still once this close (half a SIP mm)
+constexpr int kSonarsPerArray = 8;        // ARCOS: arrays of 8 discs, one disc each fires per cycle
 constexpr double kHeadingUpdate = 0.02;   // s between heading-mode set-point updates
 constexpr std::size_t kReadChunk = 4096;  // bytes read per connection per poll
 
@@ -35,7 +38,18 @@ Session::Session(ServedRobot& robot, Identity identity, bool offer_autobaud, Log
       ta_(caps_.trans_accel),
       td_(caps_.trans_decel),
       ra_(caps_.rot_accel),
-      rd_(caps_.rot_decel) {}
+      rd_(caps_.rot_decel) {
+  // Default polling order 0..7 per array, every array on (ARCOS's FLASH defaults).
+  const int arrays = (caps_.sonars + kSonarsPerArray - 1) / kSonarsPerArray;
+  for (int a = 0; a < arrays; ++a) {
+    std::vector<int> seq;
+    for (int d = a * kSonarsPerArray; d < std::min(caps_.sonars, (a + 1) * kSonarsPerArray); ++d)
+      seq.push_back(d);
+    polling_.push_back(seq);
+    if (a < 4) sonar_flags_ |= static_cast<std::uint16_t>(1u << (a + 1));
+  }
+  poll_next_.assign(polling_.size(), 0);
+}
 
 int Session::take_baud_change() {
   int b = baud_change_;
@@ -54,9 +68,14 @@ void Session::receive(std::span<const std::uint8_t> bytes, double t,
 }
 
 void Session::motion(double t) {
-  heading_mode_ = false;
   last_host_command_ = t;
   robot_.command({v_, w_});
+}
+
+void Session::stop_motion(double t) {
+  heading_mode_ = move_mode_ = false;
+  v_ = w_ = 0;
+  motion(t);
 }
 
 ConfigPacket Session::config() const {
@@ -120,6 +139,9 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
     return false;
   };
   ++counters_.commands;
+  // The watchdog is fed by any command (ARIA sends only PULSE during a long MOVE or HEAD); STEP
+  // is simulation control, not a command to the robot.
+  if (id != cmd::kStep) last_host_command_ = std::max(last_host_command_, t);
   switch (id) {
     case cmd::kPulse:
       robot_.keepalive();
@@ -168,18 +190,44 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
       robot_.set_max_speeds(v_max_, w_max_);
       robot_.keepalive();
       break;
-    case cmd::kSetO:
+    case cmd::kSetO: {
+      // Goals in progress keep their meaning: a MOVE keeps the distance it has left, a HEAD the
+      // turn it has left, both now in the new frame (where the robot's heading is 0).
+      RobotReport r = robot_.report();
+      if (move_mode_) {
+        double done = (r.odom.x - move_x0_) * std::cos(move_th0_) +
+                      (r.odom.y - move_y0_) * std::sin(move_th0_);
+        move_distance_ -= done;
+        move_x0_ = move_y0_ = move_th0_ = 0;
+      }
+      if (heading_mode_) heading_target_ = wrap_pi(heading_target_ - r.odom.theta);
+      seto_at_ = t;
       robot_.reset_odometry();
       robot_.keepalive();
       break;
+    }
+    case cmd::kMove: {
+      if (!need_int()) break;
+      RobotReport r = robot_.report();
+      move_mode_ = true;
+      move_x0_ = r.odom.x;
+      move_y0_ = r.odom.y;
+      move_th0_ = r.odom.theta;
+      move_distance_ = units::mm_to_m(a.value);
+      last_heading_update_ = -1e9;  // the next tick sets the speed
+      robot_.keepalive();
+      break;
+    }
     case cmd::kVel:
       if (!need_int()) break;
+      move_mode_ = false;
       v_ = units::mm_to_m(a.value);
       motion(t);
       break;
     case cmd::kRVel:
     case cmd::kRotate:
       if (!need_int()) break;
+      heading_mode_ = false;
       w_ = units::deg_to_rad(a.value);
       motion(t);
       break;
@@ -189,6 +237,7 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
       double vl = l * units::kVel2Unit, vr = r * units::kVel2Unit;
       v_ = (vl + vr) / 2;
       w_ = caps_.wheel_separation > 0 ? (vr - vl) / caps_.wheel_separation : 0;
+      heading_mode_ = move_mode_ = false;
       motion(t);
       break;
     }
@@ -198,17 +247,16 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
       double th = robot_.report().odom.theta;
       heading_target_ = wrap_pi(units::deg_to_rad(a.value) + (id == cmd::kDHead ? th : 0.0));
       heading_mode_ = true;
-      last_host_command_ = t;
       last_heading_update_ = -1e9;
+      robot_.keepalive();
       break;
     }
     case cmd::kStop:
-      v_ = w_ = 0;
-      motion(t);
+      stop_motion(t);
       break;
     case cmd::kEStop:
       v_ = w_ = 0;
-      heading_mode_ = false;
+      heading_mode_ = move_mode_ = false;
       estopped_ = true;
       robot_.estop();
       break;
@@ -221,9 +269,61 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
       encoder_mode_ = a.value;
       robot_.keepalive();
       break;
-    case cmd::kSonar:
+    case cmd::kSonar: {
+      // ARCOS: bit 0 on/off, bits 1-4 the arrays it applies to (none given: all of them).
       if (!need_int()) break;
-      sonar_flags_ = a.value ? 0x1E : 0;  // no sonar is modelled: the flag only, no readings
+      unsigned arrays = (static_cast<unsigned>(a.value) >> 1) & 0xF;
+      if (arrays == 0) arrays = 0xF;
+      auto bits = static_cast<std::uint16_t>(arrays << 1);
+      sonar_flags_ = a.value & 1 ? sonar_flags_ | bits : sonar_flags_ & ~bits;
+      robot_.keepalive();
+      break;
+    }
+    case cmd::kPolling: {
+      // A string of disc numbers 1..32 (1-8 array 1, 9-16 array 2, ...): each array named gets
+      // that firing order; an empty string turns every array off, orders kept.
+      if (a.kind != Argument::Kind::kString) {
+        ++counters_.malformed;
+        if (log_) log_("dropped POLLING: expected a string of sonar numbers");
+        break;
+      }
+      if (a.text.empty()) {
+        sonar_flags_ = 0;
+      } else {
+        std::vector<std::vector<int>> seq(polling_.size());
+        bool bad = false;
+        for (unsigned char c : a.text) {
+          int disc = static_cast<int>(c) - 1;
+          if (disc < 0 || disc >= caps_.sonars) {
+            bad = true;
+            break;
+          }
+          auto& s = seq[static_cast<std::size_t>(disc / kSonarsPerArray)];
+          if (s.size() < 16) s.push_back(disc);
+        }
+        if (bad) {
+          ++counters_.malformed;
+          if (log_)
+            log_("dropped POLLING: a sonar number outside 1.." + std::to_string(caps_.sonars));
+          break;
+        }
+        for (std::size_t k = 0; k < seq.size(); ++k) {
+          if (seq[k].empty()) continue;
+          polling_[k] = seq[k];
+          poll_next_[k] = 0;
+        }
+      }
+      robot_.keepalive();
+      break;
+    }
+    case cmd::kSonarCycle:
+      if (!need_int()) break;
+      sonar_interval_ = std::clamp(a.value, 2, 120) / 1000.0;  // ARCOS: 2..120 ms
+      robot_.keepalive();
+      break;
+    case cmd::kBumpStall:
+      if (!need_int()) break;
+      bump_stall_ = std::clamp(a.value, 0, 3);
       robot_.keepalive();
       break;
     case cmd::kHostBaud: {
@@ -269,21 +369,80 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
   }
 }
 
-void Session::tick(double t, std::vector<std::uint8_t>& out) {
-  if (heading_mode_) {
-    if (t - last_host_command_ >= caps_.watchdog_timeout) {
-      heading_mode_ = false;  // the watchdog: no host command for too long
-      v_ = w_ = 0;
-      robot_.command({0, 0});
-    } else if (t - last_heading_update_ >= kHeadingUpdate) {
-      double err = wrap_pi(heading_target_ - robot_.report().odom.theta);
-      // The fastest turn that can still brake at RotDecel in time, then proportional near 0.
-      double mag = std::min({w_max_, std::sqrt(rd_ * std::abs(err)), kHeadingGain * std::abs(err)});
-      w_ = std::copysign(mag, err);
-      robot_.command({v_, w_});
-      last_heading_update_ = t;
-    }
+void Session::position_control(double t) {
+  if (!heading_mode_ && !move_mode_) return;
+  if (t - last_host_command_ >= caps_.watchdog_timeout) {
+    // The watchdog: no host command for too long ends the goals with a zero set-point.
+    heading_mode_ = move_mode_ = false;
+    v_ = w_ = 0;
+    robot_.command({0, 0});
+    return;
   }
+  if (t - last_heading_update_ < kHeadingUpdate) return;
+  RobotReport r = robot_.report();
+  // After SETO the goals are in the new frame: wait for the first report made in it.
+  if (seto_at_ >= 0 && r.t <= seto_at_) return;
+  seto_at_ = -1;
+  if (heading_mode_) {
+    double err = wrap_pi(heading_target_ - r.odom.theta);
+    // The fastest turn that can still brake at RotDecel in time, then proportional near 0.
+    double mag = std::min({w_max_, std::sqrt(rd_ * std::abs(err)), kHeadingGain * std::abs(err)});
+    w_ = std::copysign(mag, err);
+  }
+  if (move_mode_) {
+    // Progress along the heading the MOVE began with: a turn on the way does not count.
+    double done =
+        (r.odom.x - move_x0_) * std::cos(move_th0_) + (r.odom.y - move_y0_) * std::sin(move_th0_);
+    double left = move_distance_ - done;
+    // The same braking law on the translational profile: as fast as SETV allows while a stop at
+    // TransDecel (with a factor 2 of margin for the latency and the report's age) still fits.
+    double mag =
+        std::abs(left) < kMoveDone
+            ? 0.0
+            : std::min({v_max_, std::sqrt(td_ * std::abs(left)), kMoveGain * std::abs(left)});
+    v_ = std::copysign(mag, left);
+  }
+  robot_.command({v_, w_});
+  last_heading_update_ = t;
+}
+
+void Session::fire_sonar(double t) {
+  if (polling_.empty()) return;
+  if (next_sonar_ <= 0) next_sonar_ = t;
+  while (t + 1e-9 >= next_sonar_) {
+    for (std::size_t a = 0; a < polling_.size(); ++a) {
+      if (!(sonar_flags_ & (1u << (a + 1))) || polling_[a].empty()) continue;
+      int disc = polling_[a][poll_next_[a] % polling_[a].size()];
+      poll_next_[a] = (poll_next_[a] + 1) % polling_[a].size();
+      double range = std::clamp(robot_.sonar_range(disc), 0.0, caps_.sonar_max_range);
+      auto mm = static_cast<std::uint16_t>(units::saturate(units::m_to_mm(range), 0, 65535));
+      // One reading per disc per SIP: a disc fired twice since the last SIP sends its latest.
+      auto it = std::find_if(fresh_.begin(), fresh_.end(),
+                             [&](const SonarReading& s) { return s.number == disc; });
+      if (it != fresh_.end())
+        it->range = mm;
+      else
+        fresh_.push_back({static_cast<std::uint8_t>(disc), mm});
+    }
+    next_sonar_ += sonar_interval_;
+  }
+}
+
+void Session::tick(double t, std::vector<std::uint8_t>& out) {
+  // Bump stall: a bumper newly pressed on a side the robot is driving toward stops it.
+  Bumps b = robot_.bumps();
+  bool front_hit = (b.front & ~last_bumps_.front) && (bump_stall_ & 1) && v_ >= 0;
+  bool rear_hit = (b.rear & ~last_bumps_.rear) && (bump_stall_ & 2) && v_ <= 0;
+  if (front_hit || rear_hit) {
+    if (log_)
+      log_(std::string("bump stall: ") + (front_hit ? "front" : "rear") + " bumper pressed");
+    heading_mode_ = move_mode_ = false;
+    v_ = w_ = 0;
+    robot_.command({0, 0});
+  }
+  last_bumps_ = b;
+  position_control(t);
+  fire_sonar(t);
   if (state_ == State::kOpen && t + 1e-9 >= next_report_) {
     send_report(t, out);
     next_report_ += caps_.report_period;
@@ -301,7 +460,11 @@ void Session::send_report(double /*t*/, std::vector<std::uint8_t>& out) {
   m.vel_right = units::wheel_to_wire(r.v_right);
   m.moving = m.vel_left != 0 || m.vel_right != 0;
   m.battery = units::battery_to_wire(r.battery);
-  m.stall_bumpers = (r.stall_left ? kStallLeft : 0) | (r.stall_right ? kStallRight : 0);
+  m.stall_bumpers = static_cast<std::uint16_t>(
+      (r.stall_left ? kStallLeft : 0) | (r.stall_right ? kStallRight : 0) |
+      ((last_bumps_.rear & 0x7F) << 1) | ((last_bumps_.front & 0x7F) << 9));
+  m.sonar = std::move(fresh_);
+  fresh_.clear();
   m.control = heading_mode_ ? units::angle_to_wire(heading_target_) : m.th;
   m.flags = static_cast<std::uint16_t>((r.motors_enabled ? kFlagMotorsEnabled : 0) | sonar_flags_ |
                                        (estopped_ ? kFlagEStop : 0));
@@ -385,6 +548,7 @@ void Server::new_session(Slot& s, bool serial) {
       *s.robot, opt_.identity, serial,
       [this, &slot](const std::string& m) { opt_.log(slot.name() + ": " + m); });
   s.session->allow_lockstep(opt_.lockstep);
+  s.robot->connected();
   s.out.clear();
   s.pending_baud = -1;
   s.since = s.last_packet = opt_.clock();

@@ -75,13 +75,26 @@ class Session {
   std::string drop_reason_;
   std::uint64_t dropped_at_last_packet_ = 0;
   int baud_change_ = -1;
-  double v_ = 0, w_ = 0;  // set-points as last commanded
+  void position_control(double t);  // MOVE and HEAD/DHEAD: the set-points toward the goals
+  void fire_sonar(double t);        // the discs due by t, one per array per sonar cycle
+  void stop_motion(double t);       // both channels to velocity 0, as STOP
+  double v_ = 0, w_ = 0;            // set-points as last commanded
   double v_max_, w_max_, ta_, td_, ra_, rd_;
-  bool heading_mode_ = false;
+  // ARCOS drives the two channels independently: translation by VEL (speed) or MOVE (distance),
+  // rotation by RVEL (speed) or HEAD/DHEAD (heading); VEL2 and STOP set both to speed.
+  bool heading_mode_ = false, move_mode_ = false;
   double heading_target_ = 0, last_heading_update_ = -1e9, last_host_command_ = 0;
+  double move_x0_ = 0, move_y0_ = 0, move_th0_ = 0, move_distance_ = 0;
+  double seto_at_ = -1;  // SETO's time: position goals wait for the report after it
   double next_report_ = 0;
   int encoder_mode_ = 0;
-  std::uint16_t sonar_flags_ = 0;
+  std::uint16_t sonar_flags_ = 0;          // SIP FLAGS bits 1-4: arrays on
+  std::vector<std::vector<int>> polling_;  // per array, the discs in firing order
+  std::vector<std::size_t> poll_next_;     // per array, the index of the next disc to fire
+  double sonar_interval_ = 0.04, next_sonar_ = 0;
+  std::vector<SonarReading> fresh_;  // readings since the last SIP, one per disc
+  int bump_stall_ = 3;               // BUMPSTALL: 1 front, 2 rear, 3 both stop the robot
+  Bumps last_bumps_;
   bool estopped_ = false;
   bool allow_lockstep_ = false, lockstep_ = false, told_no_lockstep_ = false;
   std::uint64_t granted_ = 0;  // reports the lockstep client has asked for, in all

@@ -20,3 +20,6 @@ tracklab_add_gtests(LIBS tracklab_session TESTS session_report_test)
 # --backend model through make_backend, the scenario's model.* keys and a run's determinism.
 tracklab_add_gtests(LIBS tracklab_session TESTS session_model_backend_test)
 add_dependencies(session_model_backend_test tracklab_controllers)
+# Issue 14: obstacles in a scenario's world, a run into a wall (contact column, collisions).
+tracklab_add_gtests(LIBS tracklab_session tracklab_physics TESTS session_obstacles_test)
+add_dependencies(session_obstacles_test tracklab_controllers)

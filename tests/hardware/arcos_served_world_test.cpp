@@ -1,0 +1,245 @@
+// `serve`'s Bullet world (issue 14): the project's own ARCOS client drives it through MOVE, HEAD
+// and DHEAD; sonar ranges in an obstacle world against distances worked out by hand; a drive
+// into a wall presses the front bumper and stops the robot; ARIA map files become obstacles.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <thread>
+
+#include "experiment/tracking_run.hpp"
+#include "hardware/arcos/arcos_backend.hpp"
+#include "hardware/arcos/server.hpp"
+#include "physics/obstacles.hpp"
+#include "robot/profile.hpp"
+#include "session/served_world.hpp"
+#include "tests/support/temp_dir.hpp"
+
+namespace tracklab::arcos {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180;
+
+RobotProfile profile() {
+  return load_profile(std::string(TRACKLAB_SOURCE_DIR) + "/robots/pioneer3dx/profile.yaml");
+}
+
+// A wall whose face toward the robot is the line x = face (6 m long, 2 cm thick, 0.5 m high).
+Obstacle wall_at(double face, bool front) {
+  Obstacle w;
+  w.x = face + (front ? 0.01 : -0.01);
+  w.length = 0.02;
+  w.width = 6;
+  w.height = 0.5;
+  return w;
+}
+
+TEST(ServedWorld, ClientDrivesMoveHeadAndDhead) {
+  auto world = session::make_served_world(profile(), 1, "bullet");
+  ServerOptions so;
+  so.speed = 50;
+  so.lockstep = true;  // the world waits for the client: the same run on any machine load
+  so.log = [](const std::string&) {};
+  Server server(*world, so);
+  const int port = server.listen_tcp(0, "127.0.0.1", 0);
+  std::atomic<bool> quit{false};
+  std::thread th([&] { server.run(quit); });
+  RobotReport end{};
+  {
+    ArcosOptions o;
+    o.connect = "127.0.0.1:" + std::to_string(port);
+    o.lockstep = true;
+    o.print = [](const std::string&) {};
+    ArcosBackend b(o);
+    auto wait = [&](double seconds) {
+      for (int k = 0; k < std::lround(seconds / 0.1); ++k) b.advance(0.1);
+      return b.read();
+    };
+    // MOVE 1000: ARIA's isMoveDone (within 40 mm) within 8 s: the 0.3 m/s^2 ramp meets the
+    // braking curve sqrt(0.3 (1 - x)) at x = 1/3 m after ~1.1 s, the rest takes a few seconds.
+    b.send_command(cmd::kMove, 1000);
+    RobotReport r = wait(8);
+    EXPECT_NEAR(r.odom.x, 1.0, 0.01);  // held at the distance: 1 cm of the firmware's tracking
+    EXPECT_NEAR(r.odom.y, 0.0, 0.005);
+    EXPECT_NEAR(r.twist.v, 0.0, 0.005);
+    // HEAD 90 turns in place to 90 deg (2 deg: the profile's 0.23 s latency on a 20 ms law).
+    b.send_command(cmd::kHead, 90);
+    r = wait(5);
+    EXPECT_NEAR(r.odom.theta, 90 * kDeg, 2 * kDeg);
+    EXPECT_NEAR(r.odom.x, 1.0, 0.02);
+    // DHEAD -45 from there: 45 deg.
+    b.send_command(cmd::kDHead, -45);
+    r = wait(5);
+    EXPECT_NEAR(r.odom.theta, 45 * kDeg, 2 * kDeg);
+    // MOVE -500 along 45 deg: back by (0.354, 0.354) m from (1, 0).
+    b.send_command(cmd::kMove, -500);
+    r = wait(8);
+    EXPECT_NEAR(r.odom.x, 1.0 - 0.5 * std::cos(45 * kDeg), 0.02);
+    EXPECT_NEAR(r.odom.y, -0.5 * std::sin(45 * kDeg), 0.02);
+    end = r;
+  }
+  quit = true;
+  th.join();
+  // The truth agrees with the odometry the client saw: no slip on a flat floor at these speeds.
+  auto truth = world->robot(0).true_pose();
+  ASSERT_TRUE(truth);
+  EXPECT_NEAR(truth->x, end.odom.x, 0.02);
+  EXPECT_NEAR(truth->y, end.odom.y, 0.02);
+}
+
+TEST(ServedWorld, SonarRangesMatchHandComputedDistances) {
+  session::ServedWorldOptions wo;
+  wo.obstacles.push_back(wall_at(1.5, true));    // ahead
+  wo.obstacles.push_back(wall_at(-1.2, false));  // behind
+  Obstacle post;
+  post.shape = Obstacle::Shape::Cylinder;
+  post.x = 0.069;  // on disc 0's axis (x = 69 mm, heading 90 deg)
+  post.y = 1.0;
+  post.radius = 0.2;
+  wo.obstacles.push_back(post);
+  auto world = session::make_served_world(profile(), 1, "bullet", wo);
+  for (int i = 0; i < 200; ++i) world->advance();  // 0.2 s: the robot settles on its wheels
+  ServedRobot& r = world->robot(0);
+  auto pose = r.true_pose();
+  ASSERT_TRUE(pose);
+  ASSERT_NEAR(pose->x, 0, 0.002);
+  ASSERT_NEAR(pose->theta, 0, 0.002);
+  // ARIA's p3dx.p positions; each cone 15 deg wide, rays at -7.5, -3.75, 0, 3.75, 7.5 deg: on a
+  // wall the ray nearest the wall's normal is the shortest, distance / cos(angle off normal).
+  auto mm = [&](int disc) { return r.sonar_range(disc) * 1000; };
+  EXPECT_NEAR(mm(3), (1500 - 166) / std::cos(2.5 * kDeg), 3);   // 10 deg disc, 2.5 deg ray
+  EXPECT_NEAR(mm(4), (1500 - 166) / std::cos(2.5 * kDeg), 3);   // -10 deg, mirror image
+  EXPECT_NEAR(mm(2), (1500 - 148) / std::cos(22.5 * kDeg), 3);  // 30 deg disc
+  EXPECT_NEAR(mm(1), (1500 - 114) / std::cos(42.5 * kDeg), 3);  // 50 deg disc
+  // Disc 0 (69, 136) mm looking along +y at the post on its axis: 1000 - 200 - 136 mm (the
+  // 7.5 deg rays meet the circle later: 864 cos 7.5 - sqrt(200^2 - (864 sin 7.5)^2) = 691 mm).
+  EXPECT_NEAR(mm(0), 1000 - 200 - 136, 3);
+  // Behind: discs 11, 12 at x = -255 mm, +-170 deg, to the face at x = -1.2 m.
+  EXPECT_NEAR(mm(11), (1200 - 255) / std::cos(2.5 * kDeg), 3);
+  EXPECT_NEAR(mm(12), (1200 - 255) / std::cos(2.5 * kDeg), 3);
+  // Disc 7 (69, -136) mm looking along -y: nothing within 5 m reads the maximum.
+  EXPECT_DOUBLE_EQ(mm(7), 5000);
+
+  // The same numbers reach the client in the SIPs, one disc per array each 40 ms.
+  Session s(r, Identity{}, false, {});
+  std::vector<std::uint8_t> out;
+  for (std::uint8_t c : {cmd::kSync0, cmd::kSync1, cmd::kSync2, cmd::kOpen})
+    s.receive(command(c), world->time(), out);
+  out.clear();
+  for (int i = 0; i < 400; ++i) {  // 0.4 s: every disc of both arrays has fired
+    world->advance();
+    s.tick(world->time(), out);
+  }
+  Receiver rx;
+  rx.feed(out);
+  std::map<int, int> seen;
+  while (auto p = rx.next())
+    if (auto m = decode_motor_report(*p))
+      for (auto& q : m->sonar) seen[q.number] = q.range;
+  EXPECT_EQ(seen.size(), 16u);
+  EXPECT_NEAR(seen[3], (1500 - 166) / std::cos(2.5 * kDeg), 3);
+  EXPECT_NEAR(seen[0], 1000 - 200 - 136, 3);
+  EXPECT_EQ(seen[7], 5000);
+}
+
+TEST(ServedWorld, DrivingIntoAWallPressesTheFrontBumperAndStops) {
+  session::ServedWorldOptions wo;
+  wo.obstacles.push_back(wall_at(1.0, true));
+  auto world = session::make_served_world(profile(), 1, "bullet", wo);
+  ServedRobot& r = world->robot(0);
+  std::vector<std::string> log;
+  Session s(r, Identity{}, false, [&](const std::string& m) { log.push_back(m); });
+  std::vector<std::uint8_t> out;
+  for (std::uint8_t c : {cmd::kSync0, cmd::kSync1, cmd::kSync2, cmd::kOpen})
+    s.receive(command(c), world->time(), out);
+  s.receive(command(cmd::kEnable, 1), world->time(), out);
+  s.receive(command(cmd::kVel, 300), world->time(), out);
+  std::uint16_t bumps = 0;
+  // 0.79 m to go to the bumper's face (x = 0.21 m): ~3.1 s at 0.3 m/s after the 1 s ramp.
+  for (int i = 0; i < 6000; ++i) {
+    world->advance();
+    out.clear();
+    s.tick(world->time(), out);
+    if (i % 500 == 0) s.receive(command(cmd::kPulse), world->time(), out);
+    Receiver rx;
+    rx.feed(out);
+    while (auto p = rx.next())
+      if (auto m = decode_motor_report(*p)) bumps |= m->stall_bumpers;
+  }
+  EXPECT_NE(bumps & 0x3E00, 0) << "front bumper bits 9-13";  // P3-DX: 5 front segments
+  EXPECT_EQ(bumps & 0x3E, 0) << "no rear bumper";
+  ASSERT_FALSE(log.empty());
+  EXPECT_NE(log.front().find("bump stall"), std::string::npos);
+  // Stopped with the bumper at the wall: the axle 0.21 m before it (Bullet's contact margin
+  // and the slop of a stalled push: 2 cm).
+  auto p = r.true_pose();
+  ASSERT_TRUE(p);
+  EXPECT_NEAR(p->x, 1.0 - 0.21, 0.02);
+  EXPECT_NEAR(r.true_twist()->v, 0, 0.01);
+}
+
+TEST(ServedWorld, AriaMapLinesBecomeWallsAndDataPosts) {
+  const std::string map =
+      "2D-Map\nMinPos: -1000 -1000\nMaxPos: 3000 1000\nNumPoints: 2\nLineMinPos: 0 0\n"
+      "LINES\n0 -1000 2000 -1000\n2000 -1000 2000 1000\nDATA\n1000 500\n-500 0\n";
+  MapOptions mo;
+  mo.wall_height = 0.4;
+  auto obs = parse_aria_map(map, "test.map", mo);
+  ASSERT_EQ(obs.size(), 4u);
+  EXPECT_NEAR(obs[0].x, 1.0, 1e-12);
+  EXPECT_NEAR(obs[0].y, -1.0, 1e-12);
+  EXPECT_NEAR(obs[0].length, 2.0 + mo.wall_thickness, 1e-12);
+  EXPECT_NEAR(obs[0].yaw, 0, 1e-12);
+  EXPECT_NEAR(obs[1].yaw, std::numbers::pi / 2, 1e-12);
+  EXPECT_DOUBLE_EQ(obs[1].height, 0.4);
+  EXPECT_NEAR(obs[2].x, 1.0, 1e-12);
+  EXPECT_NEAR(obs[2].y, 0.5, 1e-12);
+  EXPECT_DOUBLE_EQ(obs[2].length, mo.post_size);
+  // The wall at x = 2 m (the second line) seen by the front sonar from the origin.
+  session::ServedWorldOptions wo;
+  wo.obstacles = obs;
+  auto world = session::make_served_world(profile(), 1, "bullet", wo);
+  for (int i = 0; i < 200; ++i) world->advance();
+  EXPECT_NEAR(world->robot(0).sonar_range(3) * 1000, (2000 - 10 - 166) / std::cos(2.5 * kDeg),
+              3);  // face at 2 m less half 20 mm
+  // Bad lines name the file and line.
+  try {
+    parse_aria_map("2D-Map\nLINES\n0 0 1000\n", "bad.map");
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.map:3"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parse_aria_map("LINES\n", "x.map"), std::runtime_error);
+}
+
+TEST(ServedWorld, OutWritesARunLogFromTheFirstConnection) {
+  test::TempDir dir;
+  session::ServedWorldOptions wo;
+  wo.out = dir.path();
+  auto world = session::make_served_world(profile(), 1, "bullet", wo);
+  for (int i = 0; i < 500; ++i) world->advance();  // before any client: not logged
+  world->robot(0).connected();
+  world->robot(0).command({0.2, 0});
+  for (int i = 0; i < 1000; ++i) world->advance();  // 1 s: rows at t = 0, 0.1, ..., 1.0
+  auto files = session::finish_served_world(*world);
+  ASSERT_EQ(files.size(), 1u);
+  std::ifstream in(dir.path() / "robot-0" / "log.csv");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, log_csv_header());
+  int rows = 0;
+  std::string last;
+  while (std::getline(in, line)) ++rows, last = line;
+  EXPECT_EQ(rows, 11);
+  EXPECT_EQ(last.substr(0, 4), "1,0.");                      // t = 1 s, then x_ref (odometry)
+  EXPECT_EQ(std::count(last.begin(), last.end(), ','), 17);  // 18 columns, none empty at the end
+  EXPECT_NE(last.back(), ',');
+  EXPECT_THROW(session::make_served_world(profile(), 1, "firmware", wo), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tracklab::arcos
