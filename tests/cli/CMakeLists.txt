@@ -2,8 +2,8 @@
 # The ARCOS round trip runs in lockstep (serve --lockstep): deterministic, so it may run beside
 # other tests.
 set(cli_tests cli_arcos_test cli_commands_test cli_sweep_test cli_tune_test cli_model_test
-              cli_outputs_test)
-tracklab_add_gtests(TESTS ${cli_tests})
+              cli_outputs_test cli_claims_test)
+tracklab_add_gtests(LIBS tracklab_core TESTS ${cli_tests})
 foreach(name ${cli_tests})
   add_dependencies(${name} tracklab tracklab_controllers)
   if(TARGET ctl_plugin_faulty)  # a plugin that fails on request, from tests/controllers
@@ -37,3 +37,8 @@ add_dependencies(cli_report_browser_test tracklab tracklab_controllers)
 add_test(NAME cli_report_in_browser COMMAND cli_report_browser_test)
 set_tests_properties(cli_report_in_browser PROPERTIES LABELS "cli;browser" TIMEOUT 300
                      SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+# Signals and controller errors end `run --backend arcos` with the stop reaching the robot: an
+# ARCOS server (tracklab_hardware) in the test process watches what arrives.
+tracklab_add_gtests(LIBS tracklab_hardware TESTS cli_safety_test)
+add_dependencies(cli_safety_test tracklab tracklab_controllers ctl_plugin_faulty)
+target_compile_definitions(cli_safety_test PRIVATE TRACKLAB_EXE="$<TARGET_FILE:tracklab>")

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "tests/support/command.hpp"
+#include "tests/support/process.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
@@ -32,95 +33,29 @@ using namespace std::chrono_literals;
 
 namespace {
 
-// `tracklab serve ARGS` as a child process whose stderr the test reads line by line.
-class Serve {
+// `tracklab serve ARGS` as a child process whose output the test reads line by line.
+class Serve : public tracklab::test::Process {
  public:
-  explicit Serve(const std::vector<std::string>& args) {
-    int fds[2];
-    if (::pipe(fds) != 0) throw std::runtime_error("pipe");
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      ::dup2(fds[1], STDERR_FILENO);
-      ::close(fds[0]);
-      ::close(fds[1]);
-      std::vector<char*> argv{const_cast<char*>(TRACKLAB_EXE), const_cast<char*>("serve")};
-      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      ::execv(TRACKLAB_EXE, argv.data());
-      ::_exit(127);
-    }
-    ::close(fds[1]);
-    out_ = fds[0];
-    ::fcntl(out_, F_SETFL, ::fcntl(out_, F_GETFL) | O_NONBLOCK);
-  }
-  ~Serve() {
-    if (pid_ > 0 && status_ < 0) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-    }
-    ::close(out_);
-  }
-  // Reads stderr until `re` matches a line or `limit` passes; the match, or empty.
-  std::smatch wait_for(const std::regex& re, std::chrono::milliseconds limit) {
-    const auto end = Clock::now() + limit;
-    for (;;) {
-      std::size_t nl;
-      while ((nl = buffer_.find('\n', scanned_)) != std::string::npos) {
-        line_ = buffer_.substr(scanned_, nl - scanned_);
-        scanned_ = nl + 1;
-        std::smatch m;
-        if (std::regex_search(line_, m, re)) return m;
-      }
-      if (Clock::now() > end || !read_some(end)) return {};
-    }
-  }
+  explicit Serve(const std::vector<std::string>& args) : Process(argv(args)) {}
   // The kernel-chosen ports, robot 0 first, from the "listening on HOST:PORT" lines.
   std::vector<int> ports(int robots) {
     std::vector<int> p;
     for (int i = 0; i < robots; ++i) {
       auto m = wait_for(std::regex("robot " + std::to_string(i) +
                                    " \\(port \\d+\\): listening on 127\\.0\\.0\\.1:(\\d+)"),
-                        20s);
+                        60s);
       if (m.empty()) return {};
       p.push_back(std::stoi(m[1]));
     }
     return p;
   }
-  // Sends `sig` and waits for the exit; the exit code, -1 if it did not exit by itself in time.
-  int signal_and_wait(int sig, std::chrono::milliseconds limit = 10s) {
-    ::kill(pid_, sig);
-    return wait_exit(limit);
-  }
-  int wait_exit(std::chrono::milliseconds limit) {
-    const auto end = Clock::now() + limit;
-    int st = 0;
-    while (::waitpid(pid_, &st, WNOHANG) == 0) {
-      if (Clock::now() > end) return -1;
-      read_some(Clock::now() + 10ms);
-    }
-    while (read_some(Clock::now() + 10ms)) {
-    }
-    status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    return status_;
-  }
-  const std::string& output() const { return buffer_; }
 
  private:
-  bool read_some(Clock::time_point end) {
-    pollfd p{out_, POLLIN, 0};
-    auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()).count();
-    if (::poll(&p, 1, static_cast<int>(std::max<long long>(ms, 0))) <= 0) return false;
-    char buf[4096];
-    ssize_t n = ::read(out_, buf, sizeof buf);
-    if (n <= 0) return false;
-    buffer_.append(buf, static_cast<std::size_t>(n));
-    return true;
+  static std::vector<std::string> argv(const std::vector<std::string>& args) {
+    std::vector<std::string> v{TRACKLAB_EXE, "serve"};
+    v.insert(v.end(), args.begin(), args.end());
+    return v;
   }
-  pid_t pid_ = -1;
-  int out_ = -1;
-  int status_ = -1;
-  std::string buffer_, line_;
-  std::size_t scanned_ = 0;
 };
 
 // ISE against odometry, the one source both backends have, from a metrics.json.

@@ -8,32 +8,36 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
+#include "tests/support/cli.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/temp_dir.hpp"
+#include "tests/support/wait.hpp"
 
 namespace fs = std::filesystem;
+using tracklab::test::logging;
 using tracklab::test::Result;
 using tracklab::test::run_command;
 using tracklab::test::slurp;
+using tracklab::test::temp_log;
 using tracklab::test::TempDir;
+using tracklab::test::wait_until;
+using tracklab::test::world;
 
 namespace {
 
-Result tracklab(const std::string& args) {
-  return run_command(TRACKLAB_EXE, args);
-}
+using tracklab::test::tracklab;  // in here: a global one would clash with namespace tracklab
 
 class Cli : public ::testing::Test {
  protected:
-  std::string world(const char* name) const {
-    return (fs::path(TRACKLAB_SOURCE_DIR) / "worlds" / name).string();
-  }
   TempDir tmp_{"tracklab_cli"};
   fs::path dir_ = tmp_.path();
 };
@@ -152,19 +156,8 @@ TEST_F(Cli, InterruptKeepsTheLogAndMarksMetrics) {
           out.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
-  // Wait until the run is under way (its temporary log exists), then interrupt it.
-  auto logging = [&] {
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator(dir_ / "a", ec)) {
-      const std::string n = e.path().filename().string();
-      if (n.rfind("log.csv.", 0) == 0 && n.size() > 4 && n.substr(n.size() - 4) == ".tmp")
-        return true;
-    }
-    return false;
-  };
-  for (int i = 0; i < 600 && !logging(); ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  // Wait until the run is under way (rows in its temporary log), then interrupt it.
+  ASSERT_TRUE(wait_until([&] { return logging(dir_ / "a"); }, std::chrono::seconds(60)));
   kill(pid, SIGINT);
   int status = 0;
   waitpid(pid, &status, 0);
@@ -173,7 +166,7 @@ TEST_F(Cli, InterruptKeepsTheLogAndMarksMetrics) {
   const std::string log = slurp(dir_ / "a/log.csv");
   EXPECT_GT(std::count(log.begin(), log.end(), '\n'), 2) << "rows were logged";
   EXPECT_NE(slurp(dir_ / "a/metrics.json").find("\"interrupted\": true"), std::string::npos);
-  EXPECT_FALSE(logging()) << "no temporary log left";
+  EXPECT_TRUE(temp_log(dir_ / "a").empty()) << "no temporary log left";
 }
 
 // Recording splits each control period into frames; the physics steps are the same, so the log
@@ -197,6 +190,49 @@ TEST_F(Cli, RecordingLeavesTheRunUnchanged) {
   EXPECT_EQ(std::string(line), "h264,320,240,41\n");
 }
 
+// The four ISE numbers of one source ("truth" or "odometry") after `"KEY": {` in a JSON text.
+std::map<std::string, double> ise_block(const std::string& json, const std::string& key,
+                                        const std::string& source) {
+  std::map<std::string, double> out;
+  const auto at = json.find("\"" + key + "\": {");
+  const auto src = json.find("\"" + source + "\": {", at);
+  if (at == std::string::npos || src == std::string::npos) return out;
+  for (const char* c : {"e_x", "e_y", "e_v", "e_w"}) {
+    const auto k = json.find(std::string("\"") + c + "\": ", src);
+    out[c] = std::strtod(json.c_str() + k + std::strlen(c) + 4, nullptr);
+  }
+  return out;
+}
+
+// The same four, recomputed from a log.csv by eq. 43 as the README states it: the mean over the
+// run of the squared error, trapezoid rule, against the ground-truth columns.
+std::map<std::string, double> ise_from_log(const std::string& csv) {
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);  // header: t,x_ref,y_ref,x,y,theta,v,w,v_ref,w_ref,...,x_true(12)..
+  std::vector<std::array<double, 5>> e;  // t, e_x, e_y, e_v, e_w
+  while (std::getline(in, line)) {
+    std::vector<double> f;
+    std::istringstream row(line);
+    std::string x;
+    while (std::getline(row, x, ',')) f.push_back(std::stod(x));
+    e.push_back({f[0], f[1] - f[12], f[2] - f[13], f[8] - f[15], f[9] - f[16]});
+  }
+  std::map<std::string, double> out;
+  const char* names[] = {"e_x", "e_y", "e_v", "e_w"};
+  for (int c = 0; c < 4; ++c) {
+    double sum = 0;
+    for (std::size_t k = 1; k < e.size(); ++k)
+      sum += 0.5 * (e[k][0] - e[k - 1][0]) *
+             (e[k][c + 1] * e[k][c + 1] + e[k - 1][c + 1] * e[k - 1][c + 1]);
+    out[names[c]] = sum / (e.back()[0] - e.front()[0]);
+  }
+  return out;
+}
+
+// compare's table is the runs' own numbers: ise.csv, ise.json and each run's metrics.json agree
+// to the last digit (all three print the shortest round-trip form), and the truth rows equal
+// eq. 43 recomputed here from each run's log.csv (printed to 12 digits: relative 1e-7).
 TEST_F(Cli, CompareWritesThePaperShapedTable) {
   const Result r = tracklab("compare --controllers lacr,pi --config " + world("paper-square.yaml") +
                             " --duration 6 --no-plots --out " + dir_.string());
@@ -205,7 +241,48 @@ TEST_F(Cli, CompareWritesThePaperShapedTable) {
     EXPECT_NE(r.output.find(row), std::string::npos) << r.output;
   const std::string csv = slurp(dir_ / "ise.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')), "component,unit,source,lacr,pi");
-  EXPECT_TRUE(fs::exists(dir_ / "ise.json"));
+  // component,unit,source,lacr,pi rows: 4 odometry then 4 truth.
+  std::map<std::string, std::map<std::string, double>> table;  // "source controller" -> e_*
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  int rows = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::istringstream row(line);
+    std::string x;
+    while (std::getline(row, x, ',')) f.push_back(x);
+    ASSERT_EQ(f.size(), 5u) << line;
+    table[f[2] + " lacr"][f[0]] = std::stod(f[3]);
+    table[f[2] + " pi"][f[0]] = std::stod(f[4]);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 8);
+  const std::string json = slurp(dir_ / "ise.json");
+  for (const char* ctl : {"lacr", "pi"}) {
+    SCOPED_TRACE(ctl);
+    const std::string metrics = slurp(dir_ / ctl / "metrics.json");
+    const auto recomputed = ise_from_log(slurp(dir_ / ctl / "log.csv"));
+    for (const char* source : {"odometry", "truth"}) {
+      const auto from_metrics = ise_block(metrics, "ise", source);
+      const auto from_json = ise_block(json, ctl, source);
+      const auto& from_csv = table[std::string(source) + " " + ctl];
+      ASSERT_EQ(from_metrics.size(), 4u) << metrics;
+      for (const auto& [c, v] : from_metrics) {
+        // The first 6 s are the square's first side: along it the robot lags (e_x > 0); a
+        // straight drive leaves the other odometry errors at exactly 0.
+        EXPECT_GE(v, 0) << source << " " << c;
+        if (c == "e_x") {
+          EXPECT_GT(v, 0) << source;
+        }
+        EXPECT_EQ(from_csv.at(c), v) << source << " " << c;
+        EXPECT_EQ(from_json.at(c), v) << source << " " << c;
+        if (std::string(source) == "truth") {
+          EXPECT_NEAR(recomputed.at(c), v, 1e-7 * v) << c;
+        }
+      }
+    }
+  }
   EXPECT_TRUE(fs::exists(dir_ / "lacr/log.csv"));
   EXPECT_TRUE(fs::exists(dir_ / "pi/log.csv"));
 }

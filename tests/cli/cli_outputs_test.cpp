@@ -18,21 +18,26 @@
 #include <thread>
 #include <vector>
 
+#include "tests/support/cli.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/temp_dir.hpp"
+#include "tests/support/wait.hpp"
 
 namespace fs = std::filesystem;
+using tracklab::test::logging;
 using tracklab::test::Result;
 using tracklab::test::run_command;
 using tracklab::test::slurp;
+using tracklab::test::temp_log;
 using tracklab::test::TempDir;
+using tracklab::test::wait_until;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
 namespace {
 
 Result tl(const std::string& args, const std::string& prefix = "") {
-  return run_command(TRACKLAB_EXE, args, prefix);
+  return tracklab::test::tracklab(args, prefix);
 }
 
 // `tracklab ARGS` as a child process; stdout and stderr to `log` (or /dev/null).
@@ -52,35 +57,6 @@ pid_t spawn(const std::vector<std::string>& args, const fs::path& log = "/dev/nu
     _exit(127);
   }
   return pid;
-}
-
-// Waits until `ready` holds, up to `limit`; whether it did.
-template <class Ready>
-bool wait_until(Ready ready, std::chrono::milliseconds limit = 30s) {
-  const auto end = Clock::now() + limit;
-  while (!ready()) {
-    if (Clock::now() > end) return false;
-    std::this_thread::sleep_for(10ms);
-  }
-  return true;
-}
-
-// The run's temporary log in `dir` (log.csv.<pid>-<n>.tmp), or "".
-fs::path temp_log(const fs::path& dir) {
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    const std::string n = e.path().filename().string();
-    if (n.rfind("log.csv.", 0) == 0 && n.size() > 12 && n.substr(n.size() - 4) == ".tmp")
-      return e.path();
-  }
-  return {};
-}
-
-// A temporary log with at least one row after the header: the run loop is under way.
-bool logging(const fs::path& dir) {
-  const fs::path t = temp_log(dir);
-  std::error_code ec;
-  return !t.empty() && fs::file_size(t, ec) > 400 && !ec;
 }
 
 int exit_code(pid_t pid) {

@@ -121,11 +121,9 @@ TEST(LacrKinematic, Estimate18WorksOnTheUnwrappedAngle) {
   //     (on the wrapped value -3.0 the same formula gives next = -12.25, a different angle).
   EXPECT_NEAR(c.compute(heading_step(2.9, 3)).w_cmd, -0.2, kTol);
   EXPECT_NEAR(c.compute(heading_step(3.1, 3)).w_cmd, 0.2, kTol);
-  const double x0 = 2 * std::numbers::pi - 3.0;
-  const double next = x0 + (x0 - 3.1) + (x0 - 2 * 3.1 + 2.9) / 2;
-  EXPECT_NEAR(next, 3.4579632679489657, 1e-12);
-  EXPECT_NEAR(c.compute(heading_step(-3.0, 3)).w_cmd, (next - 0.8 * (x0 - 3) - 3) / 0.1, 1e-11);
-  EXPECT_NEAR((next - 0.8 * (x0 - 3) - 3) / 0.1, 2.3141502, 1e-7);
+  // The plugin's answer against the hand calculation above (to its 16 digits; the / 0.1
+  // amplifies the rounding of the angles to about 1e-14).
+  EXPECT_NEAR(c.compute(heading_step(-3.0, 3)).w_cmd, 2.314150222052964, 1e-11);
 }
 
 TEST(LacrKinematic, CommandsSaturateAtTheRobotLimits) {

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "experiment/controller_plugin.hpp"
+#include "tests/support/expect_error.hpp"
 
 namespace tracklab {
 namespace {
@@ -20,14 +21,7 @@ std::string plugin(const std::string& name) {
 // Asserts that f throws a ControllerError whose message contains every one of `parts`.
 template <class F>
 void expect_error(F&& f, std::initializer_list<std::string> parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no ControllerError thrown";
-  } catch (const ControllerError& e) {
-    for (const auto& p : parts)
-      EXPECT_NE(std::string(e.what()).find(p), std::string::npos)
-          << "message lacks \"" << p << "\": " << e.what();
-  }
+  test::expect_error<ControllerError>(std::forward<F>(f), parts);
 }
 
 class Loader : public ::testing::Test {

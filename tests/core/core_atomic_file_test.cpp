@@ -10,6 +10,7 @@
 #include <string>
 
 #include "core/atomic_file.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
@@ -17,12 +18,7 @@ using tracklab::AtomicFile;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using tracklab::test::slurp;
 
 }  // namespace
 

@@ -14,8 +14,10 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "robot/firmware.hpp"
 #include "experiment/identify.hpp"
+#include "robot/firmware.hpp"
+#include "tests/support/files.hpp"
+#include "tests/support/wheel_plant.hpp"
 
 using namespace tracklab;
 namespace fs = std::filesystem;
@@ -88,39 +90,22 @@ class WheelRigBackend : public Backend {
       wl_.step(duty_.left, h);
       wr_.step(duty_.right, h);
       ++k_;
-      duty_ = fw_.servo(now(), {wl_.ticks(p_), wr_.ticks(p_)});
+      duty_ = fw_.servo(now(),
+                        {wl_.ticks(p_.encoder_ticks_per_rev), wr_.ticks(p_.encoder_ticks_per_rev)});
     }
   }
   void stop() noexcept override { fw_.enable(false); }
 
  private:
-  struct Wheel {
-    double omega = 0, angle = 0;
-    void step(double duty, double h) {
-      const double K = 13.7, tau = 0.06;  // rad/s per duty; s (the profile's motor, loaded)
-      double target = K * duty, e = std::exp(-h / tau);
-      angle += target * h + (omega - target) * tau * (1 - e);
-      omega = target + (omega - target) * e;
-    }
-    std::int64_t ticks(const FirmwareParams& p) const {
-      return static_cast<std::int64_t>(
-          std::floor(angle * p.encoder_ticks_per_rev / (2 * std::numbers::pi)));
-    }
-  };
   double now() const { return static_cast<double>(k_) * fw_.servo_period(); }
   Firmware fw_;
   FirmwareParams p_;
-  Wheel wl_, wr_;
+  test::WheelPlant wl_, wr_;
   WheelDuty duty_;
   std::int64_t k_ = 0;
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using tracklab::test::slurp;
 
 fs::path scratch(const std::string& name) {
   fs::path dir = fs::path(TRACKLAB_BINARY_DIR) / "test-scratch" / "sim_fopdt_identify";

@@ -7,8 +7,8 @@
 #include <sstream>
 #include <string>
 
-#include "tests/support/temp_dir.hpp"
 #include "core/atomic_file.hpp"
+#include "tests/support/temp_dir.hpp"
 
 namespace tracklab {
 namespace {
@@ -84,6 +84,45 @@ TEST_F(AtomicFileTest, ErrorsNameThePath) {
     fs::permissions(dir_, fs::perms::owner_read | fs::perms::owner_exec);
     EXPECT_THROW(write_file_atomically(dir_ / "ro.csv", "x"), std::runtime_error);
   }
+}
+
+// Places no one can write to, root included (the suite runs as root, where permission bits do
+// not stop it): a folder that is a regular file, a read-only /proc.
+TEST_F(AtomicFileTest, UnwritablePlacesFailEvenForRoot) {
+  std::ofstream(dir_ / "plain") << "a file, not a folder";
+  const fs::path under_file = dir_ / "plain/out.csv";
+  try {
+    write_file_atomically(under_file, "x");
+    ADD_FAILURE() << "wrote under a regular file";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(under_file.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("Not a directory"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(AtomicFile{under_file}, std::runtime_error);
+  EXPECT_THROW(write_file_atomically("/proc/tracklab-out.csv", "x"), std::runtime_error);
+  EXPECT_FALSE(fs::exists("/proc/tracklab-out.csv"));
+}
+
+// The temporary is written but cannot take the target's name (a folder is in the way): the
+// error names both, and the temporary is kept, since it holds the only copy of the data.
+TEST_F(AtomicFileTest, FailedRenameKeepsTheTemporaryAndNamesIt) {
+  const fs::path target = dir_ / "log.csv";
+  fs::create_directories(target / "occupied");  // rename(2) over a non-empty folder: EISDIR
+  fs::path temp;
+  try {
+    AtomicFile f(target);
+    temp = f.temp_path();
+    f.write("t,x\n0,1\n");
+    f.commit();
+    ADD_FAILURE() << "renamed over a folder";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(target.string() + ": cannot rename into place"), std::string::npos) << m;
+    EXPECT_NE(m.find(temp.filename().string()), std::string::npos) << m;
+  }
+  ASSERT_FALSE(temp.empty());
+  EXPECT_EQ(read(temp), "t,x\n0,1\n");
+  EXPECT_TRUE(fs::is_directory(target / "occupied"));
 }
 
 }  // namespace

@@ -16,23 +16,14 @@
 #include "hardware/arcos/units.hpp"
 #include "tests/hardware/arcos_raw_client.hpp"
 #include "tests/hardware/arcos_test_robot.hpp"
+#include "tests/support/wait.hpp"
 
 namespace tracklab::arcos {
 namespace {
 
 using namespace std::chrono_literals;
 using Bytes = std::vector<std::uint8_t>;
-
-// Polls `pred` until it holds or `limit` passes (a deadline, not a guess at how long it takes).
-template <class Pred>
-bool wait_until(Pred pred, std::chrono::milliseconds limit = 5000ms) {
-  const auto end = std::chrono::steady_clock::now() + limit;
-  while (!pred()) {
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(2ms);
-  }
-  return true;
-}
+using tracklab::test::wait_until;
 
 // The server on its own thread; status is read only after stop() joined it.
 struct ServerThread {
@@ -176,20 +167,122 @@ TEST(ArcosLoopback, WatchdogStopsAfterTwoSecondsOfSilenceAndResumes) {
   EXPECT_GT(m.vel_left, 0);
 }
 
-TEST(ArcosLoopback, ClientVanishingStopsTheRobotWithinTheWatchdogTime) {
+// The server stops the robot the moment it notices the client is gone: the set-point is zero
+// when the "closing connection" line is logged, and the robot is braking long before its own 2 s
+// watchdog would have done it.
+TEST(ArcosLoopback, ClientVanishingStopsTheRobotAtOnce) {
   ServerThread st(4.0);
   st.start();
+  double t_gone = 0;
   {
     testing::RawClient c(st.port);
     c.handshake();
     c.send(command(cmd::kVel, 300));
     for (int i = 0; i < 12; ++i) c.sip();  // 1.2 s: at speed
     EXPECT_GT(st.robot.speed().v, 0.25);
+    EXPECT_DOUBLE_EQ(st.robot.target().v, 0.3);
+    t_gone = st.robot.time();
   }  // socket closed without VEL 0 or CLOSE
-  double t0 = st.robot.time();
-  while (st.robot.speed().v > 0 && st.robot.time() - t0 < 3.0) std::this_thread::sleep_for(5ms);
-  EXPECT_EQ(st.robot.speed().v, 0);
-  EXPECT_LT(st.robot.time() - t0, 2.0);
+  ASSERT_TRUE(wait_until([&] { return st.logged("closing connection"); }, 10s));
+  // The drop commanded the stop itself (the robot's own watchdog never touches the set-point).
+  EXPECT_TRUE(wait_until([&] { return st.robot.target().v == 0 && st.robot.target().w == 0; }, 1s))
+      << "the server dropped the client but left the robot's set-point at " << st.robot.target().v
+      << " m/s";
+  // At rest one 0.3 m/s^2 ramp (1 s of robot time) after the stop, not 2 s after the last
+  // command: the watchdog alone would need until t_gone + 2 + 1 s.
+  ASSERT_TRUE(wait_until([&] { return st.robot.speed().v == 0; }, 10s));
+  EXPECT_LT(st.robot.time() - t_gone, 2.0);
+}
+
+// ~Server (serve's Ctrl-C, SIGTERM, SIGHUP) stops every connected robot before it goes.
+TEST(ArcosLoopback, ServerShutdownStopsTheConnectedRobot) {
+  ServerThread st(4.0);
+  st.start();
+  testing::RawClient c(st.port);
+  c.handshake();
+  c.send(command(cmd::kVel, 300));
+  ASSERT_TRUE(wait_until([&] { return st.robot.target().v == 0.3; }, 10s));
+  st.stop();
+  st.server.reset();
+  EXPECT_EQ(st.robot.target().v, 0) << "the server shut down with the robot still commanded";
+  EXPECT_TRUE(st.logged("commanded to stop: the server is shutting down"));
+}
+
+// HEAD keeps the server re-commanding the turn every 20 ms, which would feed the robot's own
+// watchdog for ever: the session's heading mode has a watchdog of its own. VEL 300 then HEAD
+// 180 and silence: from the last command, 2 s of driving, then the 1 s ramp down at 0.3 m/s^2;
+// at rest by 3.3 s (33 reports), with a few reports' margin before the 45th.
+TEST(ArcosLoopback, HeadingModeHasItsOwnWatchdog) {
+  ServerThread st(4.0);
+  st.start();
+  testing::RawClient c(st.port);
+  c.handshake();
+  c.send(command(cmd::kVel, 300));
+  c.send(command(cmd::kHead, 180));
+  MotorReport m{};
+  int moving_at = -1;
+  for (int k = 1; k <= 45; ++k) {
+    m = c.sip();
+    if (m.vel_left + m.vel_right > 0) moving_at = k;
+  }
+  EXPECT_GT(moving_at, 15);  // it did drive, as commanded, for a while
+  EXPECT_EQ(m.vel_left, 0) << "still driving 4.5 s after the last host command";
+  EXPECT_EQ(m.vel_right, 0);
+  EXPECT_EQ(st.robot.target().v, 0);
+}
+
+// A server that accepts and reads but whose world can be held (no steps: no reports), for the
+// client's own report timeout.
+struct HeldServer {
+  testing::RampRobot robot;
+  std::vector<std::string> log;
+  std::mutex log_m;
+  Server server{robot, [this] {
+                  ServerOptions o;
+                  o.log = [this](const std::string& m) {
+                    std::lock_guard l(log_m);
+                    log.push_back(m);
+                  };
+                  return o;
+                }()};
+  int port = server.listen_tcp(0, "127.0.0.1", 0);
+  std::atomic<bool> hold{false}, quit{false};
+  std::thread th{[this] {
+    while (!quit) {
+      server.poll_io(2ms);
+      if (!hold) server.step();  // unpaced: about 10 ms of robot time per 2 ms
+    }
+  }};
+  ~HeldServer() {
+    quit = true;
+    th.join();
+  }
+  bool logged(const std::string& s) {
+    std::lock_guard l(log_m);
+    for (auto& m : log)
+      if (m.find(s) != std::string::npos) return true;
+    return false;
+  }
+};
+
+// The client's side of the same promise: reports stop, advance() throws after report_timeout,
+// and by then the client has already sent VEL 0, RVEL 0, ENABLE 0 and CLOSE: the robot is
+// stopped while the backend object still exists (its destructor would stop it too, later).
+TEST(ArcosLoopback, ReportTimeoutStopsTheRobotBeforeTheErrorIsThrown) {
+  HeldServer hs;
+  auto o = quiet(hs.port);
+  o.report_timeout = 0.3;
+  ArcosBackend b(o);
+  b.write({0.3, 0});
+  b.advance(0.1);
+  ASSERT_TRUE(wait_until([&] { return hs.robot.target().v == 0.3; }, 10s));
+  ASSERT_TRUE(hs.robot.enabled());
+  hs.hold = true;
+  EXPECT_THROW(b.advance(0.1), ArcosError);
+  EXPECT_TRUE(b.stopped());
+  EXPECT_TRUE(wait_until([&] { return hs.robot.target().v == 0 && !hs.robot.enabled(); }, 5s))
+      << "the client gave up on the robot without stopping it";
+  EXPECT_TRUE(wait_until([&] { return hs.logged("client sent CLOSE"); }, 5s));
 }
 
 TEST(ArcosLoopback, ServerSilentOrGoneMakesTheClientStopAndThrow) {

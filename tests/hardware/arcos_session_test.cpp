@@ -1,7 +1,9 @@
 // The server's protocol state machine without I/O: bytes in, robot calls and bytes out.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -178,6 +180,70 @@ TEST_F(Fixture, CloseStopsAndEndsTheSession) {
   EXPECT_TRUE(s.closed());
   EXPECT_EQ(robot.target().v, 0);
   EXPECT_FALSE(robot.enabled());
+}
+
+}  // namespace
+}  // namespace tracklab::arcos
+
+namespace tracklab::arcos {
+namespace {
+
+// The commands no other test sent (found by the coverage run): SETA / SETRA change the ramp the
+// robot follows, SONAR only the flag, a bad HOSTBAUD code or a negative STEP is dropped, counted
+// and logged.
+TEST_F(Fixture, AccelerationSonarAndMalformedCommands) {
+  connect();
+  send(command(cmd::kEnable, 1));
+  send(command(cmd::kSetA, 600));  // 0.6 m/s^2: 0.3 m/s reached in 0.5 s, not 1 s
+  send(command(cmd::kSetA, 0));    // zero would freeze the profile: ignored
+  send(command(cmd::kVel, 300));
+  run(0.25);
+  EXPECT_NEAR(robot.speed().v, 0.15, 0.0061);  // 0.6 m/s^2 x 0.25 s, one 10 ms step of lag
+  run(0.3);
+  EXPECT_NEAR(robot.speed().v, 0.3, 1e-9);
+  send(command(cmd::kSetA, -150));  // negative: the deceleration, 0.15 m/s^2
+  send(command(cmd::kVel, 0));
+  run(1.0);
+  EXPECT_NEAR(robot.speed().v, 0.15, 0.0031);  // 0.3 - 0.15 m/s^2 x 1 s
+  send(command(cmd::kSonar, 1));
+  out.clear();
+  run(0.2);
+  bool saw_sonar_flag = false;
+  for (const Packet& p : replies())
+    if (auto m = decode_motor_report(p)) saw_sonar_flag = (m->flags & 0x1E) == 0x1E;
+  EXPECT_TRUE(saw_sonar_flag);
+  const auto before = s.counters().malformed;
+  send(command(cmd::kHostBaud, 99));
+  send(command(cmd::kStep, -1));
+  EXPECT_EQ(s.counters().malformed, before + 2);
+  bool logged = false;
+  for (const auto& m : log) logged = logged || m.find("dropped HOSTBAUD 99") != std::string::npos;
+  EXPECT_TRUE(logged);
+}
+
+// Server options out of range are refused when the server is made, naming the option.
+TEST(ArcosServerOptions, BadOptionsAreRefused) {
+  testing::RampRobot robot;
+  auto refused = [&](ServerOptions o, const std::string& what) {
+    try {
+      Server s(robot, o);
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  ServerOptions o;
+  o.speed = 0;
+  refused(o, "--speed");
+  o = {};
+  o.handshake_timeout = -1;
+  refused(o, "--handshake-timeout");
+  o = {};
+  o.idle_timeout = std::nan("");
+  refused(o, "--idle-timeout");
+  o = {};
+  o.max_queue = 100;
+  refused(o, "at least 1024 bytes");
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "physics/sim_backend.hpp"
 #include "physics/world.hpp"
 #include "tests/physics/physics_util.hpp"
+#include "tests/support/expect_error.hpp"
 
 namespace tracklab {
 namespace {
@@ -207,17 +208,7 @@ TEST(SimPhysicsDrive, TwoRunsAreBitIdentical) {
   EXPECT_GT(std::abs(a[a.size() - 9]), 0.01);  // it did move
 }
 
-template <typename F>
-void expect_error(F&& f, std::initializer_list<std::string> fragments) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const std::runtime_error& e) {
-    const std::string msg = e.what();
-    for (const auto& frag : fragments)
-      EXPECT_NE(msg.find(frag), std::string::npos) << "'" << frag << "' not in: " << msg;
-  }
-}
+using test::expect_error;
 
 TEST(SimPhysicsDrive, BadWheelJointName) {
   RobotProfile p = pioneer();

@@ -12,6 +12,7 @@
 #include "physics/urdf_loader.hpp"
 #include "physics/world.hpp"
 #include "tests/physics/physics_util.hpp"
+#include "tests/support/expect_error.hpp"
 
 namespace tracklab {
 namespace {
@@ -20,18 +21,7 @@ using test::pioneer_urdf;
 using test::scratch_dir;
 using test::write_file;
 
-// Expects a runtime_error whose message contains every fragment.
-template <typename F>
-void expect_error(F&& f, std::initializer_list<std::string> fragments) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const std::runtime_error& e) {
-    const std::string msg = e.what();
-    for (const auto& frag : fragments)
-      EXPECT_NE(msg.find(frag), std::string::npos) << "'" << frag << "' not in: " << msg;
-  }
-}
+using test::expect_error;
 
 TEST(SimPhysicsUrdf, PioneerCountsAndMass) {
   const UrdfModel m = load_urdf(pioneer_urdf());

@@ -2,7 +2,9 @@
 // real (PNG decodes and is not blank, SVG carries the axis labels).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -35,10 +37,13 @@ void write_run(const fs::path& file, bool truth, double offset) {
     const double t = 0.1 * k, a = w * t, e = offset * std::exp(-t / 5);
     const double xr = r * std::sin(a), yr = r * (1 - std::cos(a));
     const double x = (r + e) * std::sin(a), y = r - (r + e) * std::cos(a);
-    f << t << ',' << xr << ',' << yr << ',' << x << ',' << y << ',' << a << ',' << v << ',' << w
+    // Measured speeds a little off the references, by an amount of the run's own: two runs'
+    // speed curves do not lie on top of each other.
+    const double vm = v * (1 + 0.2 * offset), wm = w * (1 + 0.2 * offset);
+    f << t << ',' << xr << ',' << yr << ',' << x << ',' << y << ',' << a << ',' << vm << ',' << wm
       << ',' << v << ',' << w << ',' << v * 1.01 << ',' << w;
     if (truth) {
-      f << ',' << x + 0.01 << ',' << y << ',' << a << ',' << v << ',' << w << '\n';
+      f << ',' << x + 0.01 << ',' << y << ',' << a << ',' << vm << ',' << wm << '\n';
     } else {
       f << ",,,,,\n";
     }
@@ -67,6 +72,23 @@ std::string decode_references(const std::string& svg) {
     }
   }
   return out;
+}
+
+// How many image columns hold a pixel within 24 per channel of `rgb` (anti-aliased edges
+// blend into the background; the middle of a 2 px line keeps its colour).
+int colour_columns(const tr::Image& img, const std::array<int, 3>& rgb) {
+  int n = 0;
+  for (int x = 0; x < img.width; ++x) {
+    for (int y = 0; y < img.height; ++y) {
+      const std::size_t i = 4 * (static_cast<std::size_t>(y) * img.width + x);
+      if (std::abs(img.rgba[i] - rgb[0]) < 24 && std::abs(img.rgba[i + 1] - rgb[1]) < 24 &&
+          std::abs(img.rgba[i + 2] - rgb[2]) < 24) {
+        ++n;
+        break;
+      }
+    }
+  }
+  return n;
 }
 
 std::string error_of(const fs::path& file) {
@@ -143,6 +165,17 @@ TEST(Plots, FiguresAreWrittenAndNotBlank) {
       }
       // White background, black axes and text, and each run's own colour at least.
       EXPECT_GT(colours.size(), 3u) << f;
+      // Each run's data is drawn, not only its legend: the runs' colours (the first two of the
+      // palette, 31,119,180 and 214,39,40) reach across the plot. Every series spans its axis
+      // (t over 0..40 s; the circle over x = -0.1..2.1 m with the 5 % margins), so its curve
+      // covers well over a quarter of the 1200 image columns, while a legend's sample line is
+      // a few percent of the width.
+      for (const auto& rgb : {std::array<int, 3>{31, 119, 180}, std::array<int, 3>{214, 39, 40}}) {
+        const int columns = colour_columns(img, rgb);
+        EXPECT_GT(columns, img.width / 4)
+            << f << ": the run drawn in " << rgb[0] << "," << rgb[1] << "," << rgb[2]
+            << " reaches only " << columns << " columns";
+      }
     } else {
       std::ifstream in(f);
       const std::string svg = decode_references({std::istreambuf_iterator<char>(in), {}});

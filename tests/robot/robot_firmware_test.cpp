@@ -11,6 +11,7 @@
 
 #include "robot/firmware.hpp"
 #include "robot/profile.hpp"
+#include "tests/support/wheel_plant.hpp"
 
 using namespace tracklab;
 
@@ -27,24 +28,7 @@ FirmwareParams base_params() {
   return p;
 }
 
-// One wheel: exact solution of w' = (K d - w)/tau over a step of constant duty d.
-struct WheelPlant {
-  double K = 13.7;    // rad/s per unit duty: 12 V / (k_e N) of the profile's motor
-  double tau = 0.06;  // s: loaded mechanical time constant of the order of the real drive
-  double omega = 0;   // rad/s
-  double angle = 0;   // rad
-  bool held = false;  // a hand on the wheel: it cannot turn
-  void step(double duty, double h) {
-    if (held) {
-      omega = 0;
-      return;
-    }
-    double target = K * duty;
-    double e = std::exp(-h / tau);
-    angle += target * h + (omega - target) * tau * (1 - e);
-    omega = target + (omega - target) * e;
-  }
-};
+using test::WheelPlant;
 
 // Firmware + two wheels, advanced one servo period at a time on an integer count.
 struct Rig {
@@ -57,10 +41,7 @@ struct Rig {
   bool pulse = true;   // the host sends a keep-alive every 0.5 s, as ARIA does when idle
 
   double t() const { return static_cast<double>(k) * fw.servo_period(); }
-  std::int64_t ticks(const WheelPlant& w) const {
-    return static_cast<std::int64_t>(
-        std::floor(w.angle * params.encoder_ticks_per_rev / (2 * kPi)));
-  }
+  std::int64_t ticks(const WheelPlant& w) const { return w.ticks(params.encoder_ticks_per_rev); }
   void step() {
     double h = fw.servo_period();
     left.step(duty.left, h);

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "robot/profile.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
@@ -19,12 +20,7 @@ namespace {
 
 const fs::path kDefault = fs::path(TRACKLAB_SOURCE_DIR) / "robots/pioneer3dx/profile.yaml";
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using tracklab::test::slurp;
 
 class ProfileRanges : public ::testing::Test {
  protected:

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "robot/profile.hpp"
+#include "tests/support/files.hpp"
 
 namespace fs = std::filesystem;
 using tracklab::load_profile;
@@ -20,12 +21,7 @@ namespace {
 
 const fs::path kDefault = fs::path(TRACKLAB_SOURCE_DIR) / "robots/pioneer3dx/profile.yaml";
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using tracklab::test::slurp;
 
 // A copy of the default profile with one line replaced (or removed), written to a scratch file.
 class BadProfile : public ::testing::Test {

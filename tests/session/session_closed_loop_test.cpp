@@ -68,8 +68,19 @@ TEST_P(ClosedLoop, ConvergesFromOffset) {
   }
   RecordProperty("late_peak_error_nominal_m", std::to_string(late_nominal));
   RecordProperty("late_peak_error_offset_m", std::to_string(late_offset));
+  // Absolute bounds as well, so that a defect both runs share is not hidden by the comparison.
+  // A straight line at constant speed leaves a kinematic law with feed-forward no steady error:
+  // what remains is the firmware's 1 mm odometry quantum and the truth-odometry difference,
+  // bounded by 20 mm. On curves the lag of the speed channels, v (t0_v + tau_v) = 0.3 m/s x
+  // (0.22 + 0.52) s = 0.22 m, bounds the following error (the reference horizon's feed-forward
+  // removes most of it): 0.3 m. A square's corner adds the reference's travel while the robot
+  // turns 90 degrees at its angular limits (about 1 s: 0.3 m): 0.55 m.
+  const std::string traj = c.trajectory;
+  const double bound = traj == "line" ? 0.02 : traj == "square" ? 0.55 : 0.3;
+  EXPECT_LT(late_nominal, bound) << c.controller << " on " << c.trajectory << ", nominal";
   if (std::string(c.controller) != "pi") {
     EXPECT_LT(late_offset, late_nominal + 0.05) << c.controller << " on " << c.trajectory;
+    EXPECT_LT(late_offset, bound) << c.controller << " on " << c.trajectory << ", offset";
   } else {
     // pi's ZN-tuned angular loop (K_p 0.42, T_i 1.07 s) lags the kinematic layer's heading
     // demand: from an offset the robot weaves about the path and the weave decays over tens of

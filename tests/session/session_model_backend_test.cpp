@@ -14,6 +14,7 @@
 #include "robot/model_backend.hpp"
 #include "session/backends.hpp"
 #include "session/run_session.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace tracklab {
@@ -25,12 +26,7 @@ Scenario scenario(const std::vector<std::string>& sets) {
   return load_scenario({}, sets, o);
 }
 
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using tracklab::test::slurp;
 
 TEST(SessionModelBackend, SetReachesTheSwitches) {
   const Scenario s = scenario({"backend=model", "model.accel_limits=true", "model.step=0.005"});

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "session/sweep.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace tracklab::session {
@@ -23,12 +24,7 @@ namespace {
 namespace fs = std::filesystem;
 using test::TempDir;
 
-std::string slurp(const fs::path& f) {
-  std::ifstream in(f, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using tracklab::test::slurp;
 
 std::vector<std::vector<std::string>> read_csv(const fs::path& f) {
   std::vector<std::vector<std::string>> out;

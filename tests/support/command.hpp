@@ -6,10 +6,9 @@
 
 #include <array>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
+
+#include "tests/support/files.hpp"
 
 namespace tracklab::test {
 
@@ -31,14 +30,6 @@ inline Result run_command(const std::string& exe, const std::string& args,
   const int status = pclose(p);
   r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
-}
-
-// The whole file, bytes as they are ("" if it cannot be read).
-inline std::string slurp(const std::filesystem::path& f) {
-  std::ifstream in(f, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 }  // namespace tracklab::test

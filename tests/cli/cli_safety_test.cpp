@@ -1,0 +1,195 @@
+// `tracklab run --backend arcos` against an ARCOS server in this process (the hand-calculable
+// RampRobot behind it), so the test sees what reached the robot: Ctrl-C, SIGTERM and SIGHUP
+// each end the run with the robot commanded to stop and the connection closed by CLOSE (not by
+// the process dying), exit code 130, the log kept and the metrics marked. And the client's
+// command-line paths that need no robot: --dry-run, serve --robots N on consecutive ports.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <atomic>
+#include <mutex>
+#include <regex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "hardware/arcos/server.hpp"
+#include "hardware/arcos/transport.hpp"
+#include "tests/hardware/arcos_test_robot.hpp"
+#include "tests/support/command.hpp"
+#include "tests/support/process.hpp"
+#include "tests/support/temp_dir.hpp"
+#include "tests/support/wait.hpp"
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using tracklab::test::Process;
+using tracklab::test::slurp;
+using tracklab::test::TempDir;
+using tracklab::test::wait_until;
+
+namespace tracklab::arcos {
+namespace {
+
+// The server paced at 1x on its own thread, logging into a list.
+struct ServedRamp {
+  testing::RampRobot robot;
+  std::mutex m;
+  std::vector<std::string> log;
+  Server server{robot, [this] {
+                  ServerOptions o;
+                  o.log = [this](const std::string& s) {
+                    std::lock_guard l(m);
+                    log.push_back(s);
+                  };
+                  return o;
+                }()};
+  int port = server.listen_tcp(0, "127.0.0.1", 0);
+  std::atomic<bool> quit{false};
+  std::thread th{[this] { server.run(quit); }};
+  ~ServedRamp() {
+    quit = true;
+    th.join();
+  }
+  bool logged(const std::string& s) {
+    std::lock_guard l(m);
+    for (const auto& line : log)
+      if (line.find(s) != std::string::npos) return true;
+    return false;
+  }
+  std::string all() {
+    std::lock_guard l(m);
+    std::string out;
+    for (const auto& line : log) out += line + "\n";
+    return out;
+  }
+};
+
+class Signals : public ::testing::TestWithParam<int> {};
+
+TEST_P(Signals, EndTheRunWithTheRobotStopped) {
+  const int sig = GetParam();
+  ServedRamp served;
+  const TempDir tmp("tracklab_cli_safety");
+  const fs::path out = tmp / "run";
+  Process run({TRACKLAB_EXE, "run", "--backend", "arcos", "--connect",
+               "127.0.0.1:" + std::to_string(served.port), "--controller", "pi", "--trajectory",
+               "line", "--set", "trajectory.size=1000", "--duration", "100000", "--no-plots",
+               "--out", out.string()});
+  // Under way: the controller has the robot driving (pi on the line commands v > 0 at once).
+  ASSERT_TRUE(wait_until([&] { return served.robot.target().v > 0.05; }, 60s))
+      << run.output() << served.all();
+  ASSERT_TRUE(served.robot.enabled());
+  const int rc = run.signal_and_wait(sig, 30s);
+  EXPECT_FALSE(run.killed_by_signal()) << "signal " << sig << " killed the run:\n" << run.output();
+  EXPECT_EQ(rc, 130) << run.output();
+  // The stop reached the robot from the client, before the connection closed.
+  EXPECT_TRUE(wait_until([&] { return served.logged("client sent CLOSE"); }, 5s)) << served.all();
+  EXPECT_EQ(served.robot.target().v, 0);
+  EXPECT_EQ(served.robot.target().w, 0);
+  EXPECT_FALSE(served.robot.enabled());
+  EXPECT_NE(run.output().find("the robot was stopped"), std::string::npos) << run.output();
+  EXPECT_NE(slurp(out / "metrics.json").find("\"interrupted\": true"), std::string::npos);
+  const std::string log = slurp(out / "log.csv");
+  EXPECT_GT(std::count(log.begin(), log.end(), '\n'), 1) << "rows were logged";
+}
+
+INSTANTIATE_TEST_SUITE_P(IntTermHup, Signals, ::testing::Values(SIGINT, SIGTERM, SIGHUP),
+                         [](const auto& info) {
+                           return std::string(info.param == SIGINT    ? "SIGINT"
+                                              : info.param == SIGTERM ? "SIGTERM"
+                                                                      : "SIGHUP");
+                         });
+
+// A controller error mid-run on the ARCOS backend: the robot is stopped by the client (CLOSE
+// after VEL 0), the command exits non-zero naming the plugin, the log is kept.
+TEST(CliSafety, ControllerErrorStopsTheRobotThroughTheProtocol) {
+  ServedRamp served;
+  const TempDir tmp("tracklab_cli_safety");
+  const std::string faulty =
+      std::string(TRACKLAB_BINARY_DIR) + "/tests/controllers/plugins/libtracklab_faulty.so";
+  const auto r = test::run_command(
+      TRACKLAB_EXE, "run --backend arcos --connect 127.0.0.1:" + std::to_string(served.port) +
+                        " --controller " + faulty +
+                        " --set controller.mode=throw --duration 5 --no-plots --out " +
+                        (tmp / "f").string());
+  EXPECT_NE(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find("compute exploded"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("the robot was stopped"), std::string::npos) << r.output;
+  EXPECT_TRUE(wait_until([&] { return served.logged("client sent CLOSE"); }, 5s)) << served.all();
+  EXPECT_EQ(served.robot.target().v, 0);
+  EXPECT_FALSE(served.robot.enabled());
+  EXPECT_TRUE(fs::exists(tmp / "f/log.csv"));
+}
+
+// --dry-run from the command line: the packets are printed, decoded, and nothing is opened
+// (port 1 has no server: any connection attempt would fail the run).
+TEST(CliSafety, DryRunPrintsThePacketsAndOpensNothing) {
+  const TempDir tmp("tracklab_cli_safety");
+  const auto r = test::run_command(TRACKLAB_EXE,
+                                   "run --backend arcos --dry-run --connect 127.0.0.1:1 "
+                                   "--controller pi --trajectory line --duration 0.3 --no-plots "
+                                   "--out " +
+                                       (tmp / "d").string());
+  EXPECT_EQ(r.rc, 0) << r.output;
+  // (The handshake's SYNC0-2 share IDs 0-2 with PULSE, OPEN and CLOSE and are printed so.)
+  for (const char* s : {"dry run: nothing is opened", "would send CONFIG 1", "would send ENABLE 1",
+                        "would send VEL", "would send RVEL"})
+    EXPECT_NE(r.output.find(s), std::string::npos) << s << " in:\n" << r.output;
+  // The run ends with the stop: VEL 0, RVEL 0, ENABLE 0, CLOSE, in that order, last.
+  const auto stop = r.output.rfind("would send VEL 0 ");
+  ASSERT_NE(stop, std::string::npos) << r.output;
+  const auto rvel = r.output.find("would send RVEL 0 ", stop);
+  const auto disable = r.output.find("would send ENABLE 0 ", stop);
+  const auto close = r.output.find("would send CLOSE ", stop);
+  EXPECT_LT(stop, rvel);
+  EXPECT_LT(rvel, disable);
+  EXPECT_LT(disable, close);
+  EXPECT_NE(close, std::string::npos) << r.output;
+  // 0.3 s at T = 0.1: four periods, each a VEL and an RVEL, then the stop's VEL 0.
+  std::size_t vels = 0;
+  for (std::size_t at = 0; (at = r.output.find("would send VEL ", at)) != std::string::npos; ++at)
+    ++vels;
+  EXPECT_EQ(vels, 4u + 1u) << r.output;
+}
+
+// serve --robots 3 --listen HOST:P serves robots 0, 1, 2 on P, P+1, P+2. P is a port the kernel
+// gave this test with the two after it free a moment ago; if another program takes one in
+// between, serve fails to bind and the test tries another.
+TEST(CliSafety, ServeRobotsAreOnConsecutivePorts) {
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    int base = 0;
+    {
+      TcpListener a("127.0.0.1", 0);
+      base = a.port();
+      if (base + 2 > 65535) continue;
+      try {
+        TcpListener b("127.0.0.1", base + 1), c("127.0.0.1", base + 2);
+      } catch (const std::exception&) {
+        continue;
+      }
+    }
+    Process serve({TRACKLAB_EXE, "serve", "--listen", "127.0.0.1:" + std::to_string(base),
+                   "--robots", "3", "--physics", "firmware"});
+    std::vector<int> ports;
+    for (int i = 0; i < 3; ++i) {
+      auto m = serve.wait_for(std::regex("robot " + std::to_string(i) +
+                                         " \\(port \\d+\\): listening on 127\\.0\\.0\\.1:(\\d+)"),
+                              30s);
+      if (m.empty()) break;
+      ports.push_back(std::stoi(m[1]));
+    }
+    if (ports.size() < 3 && serve.output().find("ddress already in use") != std::string::npos)
+      continue;
+    ASSERT_EQ(ports, (std::vector<int>{base, base + 1, base + 2})) << serve.output();
+    // serve prints the ports before it installs its signal handlers (apps/cli/cmd_serve.cpp):
+    // its "Ctrl-C stops" line comes after them.
+    ASSERT_FALSE(serve.wait_for(std::regex("Ctrl-C stops"), 30s).empty()) << serve.output();
+    EXPECT_EQ(serve.signal_and_wait(SIGTERM), 0) << serve.output();
+    return;
+  }
+  FAIL() << "no three consecutive free ports in five attempts";
+}
+
+}  // namespace
+}  // namespace tracklab::arcos
