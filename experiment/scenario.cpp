@@ -328,6 +328,7 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
 
   bool have_duration = false;
   std::vector<const Entry*> profile_entries;  // robot.<section>.<key>, checked once all are read
+  const Entry *urdf_entry = nullptr, *profile_entry = nullptr;
   for (const Entry& e : entries) {
     s.origins[e.key] = e.origin;
     const std::string& k = e.key;
@@ -335,8 +336,10 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
     if (k.starts_with("provenance.")) continue;  // what made a run.yaml: recorded, not a setting
     if (k == "robot.urdf") {
       s.robot.urdf = resolve_path(e.value, k, e.origin, e.from_set, ctx);
+      urdf_entry = &e;
     } else if (k == "robot.profile") {
       s.robot.profile = resolve_path(e.value, k, e.origin, e.from_set, ctx);
+      profile_entry = &e;
     } else if (k == "robot.mass_scale") {
       s.robot.mass_scale = parse_positive(e);
     } else if (k == "robot.inertia_scale") {
@@ -442,6 +445,15 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
     }
   }
 
+  // Another robot's profile brings its own URDF: a --set robot.profile (or a profile without a
+  // robot.urdf beside it) takes the profile's urdf unless robot.urdf is given as late.
+  if (profile_entry && !(urdf_entry && (urdf_entry->from_set || !profile_entry->from_set))) {
+    try {
+      s.robot.urdf = load_profile(s.robot.profile).urdf;
+    } catch (const std::runtime_error& e) {
+      fail(profile_entry->origin, "robot.profile", e.what());
+    }
+  }
   if (s.robot.urdf.empty())
     s.robot.urdf = resolve_path(kDefaultUrdf, "robot.urdf", "default", false, ctx);
   if (s.robot.profile.empty())

@@ -1,5 +1,11 @@
 # Bullet world, URDF loader, simulated robot and the sim backend: the only layer with Bullet.
-add_library(tracklab_physics STATIC world.cpp urdf_loader.cpp sim_robot.cpp sim_backend.cpp)
+# assimp: collision meshes as convex hulls; tinyxml (urdfdom's own parser): <gazebo> blocks.
+if(NOT TARGET PkgConfig::ASSIMP)
+  pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET GLOBAL assimp)
+endif()
+pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)
+add_library(tracklab_physics STATIC world.cpp urdf_loader.cpp sim_robot.cpp sim_backend.cpp
+  mesh.cpp robot_setup.cpp)
 target_link_libraries(tracklab_physics
   PUBLIC tracklab_robot Eigen3::Eigen PkgConfig::BULLET
-  PRIVATE PkgConfig::URDFDOM)
+  PRIVATE PkgConfig::URDFDOM PkgConfig::ASSIMP PkgConfig::TINYXML)

@@ -1,5 +1,6 @@
 #include "physics/sim_robot.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -24,11 +25,106 @@ std::vector<Eigen::Isometry3d> rest_frames(const UrdfModel& m) {
   return t;
 }
 
+// The lowest point of a collision shape placed at `f` in the root frame (a box's lowest corners
+// averaged, a cylinder's lowest rim point, a hull's lowest vertex).
+Eigen::Vector3d lowest_point(const UrdfCollision& c, const Eigen::Isometry3d& f) {
+  const Eigen::Vector3d& s = c.geometry.size;
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  switch (c.geometry.type) {
+    case Geometry::Type::Sphere:
+      return f.translation() - s.x() * z;
+    case Geometry::Type::Cylinder: {
+      const Eigen::Vector3d a = f.linear().col(2);
+      Eigen::Vector3d p = f.translation() - 0.5 * s.z() * std::abs(a.z()) * (a.z() > 0 ? a : -a);
+      const Eigen::Vector3d down = -(z - z.dot(a) * a);
+      if (down.norm() > 1e-9) p += s.x() * down.normalized();
+      return p;
+    }
+    case Geometry::Type::Box:
+    case Geometry::Type::Mesh: {
+      std::vector<Eigen::Vector3d> pts;
+      if (c.geometry.type == Geometry::Type::Mesh) {
+        for (const auto& q : c.points) pts.push_back(f * q);
+      } else {
+        for (int k = 0; k < 8; ++k)
+          pts.push_back(f * Eigen::Vector3d((k & 1 ? 0.5 : -0.5) * s.x(),
+                                            (k & 2 ? 0.5 : -0.5) * s.y(),
+                                            (k & 4 ? 0.5 : -0.5) * s.z()));
+      }
+      double lo = HUGE_VAL;
+      for (const auto& q : pts) lo = std::min(lo, q.z());
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      int n = 0;
+      for (const auto& q : pts)
+        if (q.z() < lo + 1e-6) sum += q, ++n;
+      return sum / n;
+    }
+  }
+  return f.translation();
+}
+
+// Can the drive wheels all touch a flat floor with the rest of the robot standing on it? The
+// wheels' bottoms must be level, and the robot may pitch about the axle (small angles) until
+// every other collision is at or above the floor; a caster ahead that is too low and one behind
+// that is too low cannot both be cleared. Returns the root link's height when the lowest point
+// touches the floor (the robot then settles onto its wheels).
+double check_stance(const UrdfModel& model, const std::vector<Eigen::Isometry3d>& rest,
+                    const RobotProfile& profile, const std::vector<std::string>& names,
+                    const std::vector<int>& wheel_links, const std::vector<double>& bottom,
+                    double base_height) {
+  constexpr double kTol = 2e-3;  // m; URDF dimensions are often rounded to the millimetre
+  const double floor_z = *std::min_element(bottom.begin(), bottom.end());
+  for (size_t w = 0; w < bottom.size(); ++w)
+    if (bottom[w] > floor_z + kTol)
+      fail(profile, "wheel joint '" + names[w] + "': its wheel does not touch the floor: its " +
+                        "bottom is " + std::to_string(1e3 * (bottom[w] - floor_z)) +
+                        " mm above the lowest drive wheel's (expected level drive wheels)");
+  double x_axle = 0;
+  for (int l : wheel_links) x_axle += rest[l].translation().x();
+  x_axle /= static_cast<double>(wheel_links.size());
+  // Links below a drive wheel's joint roll with it; everything else must clear the floor.
+  std::vector<bool> wheel(model.links.size(), false);
+  for (size_t l = 0; l < model.links.size(); ++l) {
+    for (int w : wheel_links) wheel[l] = wheel[l] || static_cast<int>(l) == w;
+    if (!wheel[l] && model.links[l].parent_joint >= 0)
+      wheel[l] = wheel[model.joints[model.links[l].parent_joint].parent];
+  }
+  double lo = -HUGE_VAL, hi = HUGE_VAL;  // feasible pitch (rad, nose up +)
+  std::string lo_link, hi_link;
+  double lowest = floor_z;
+  for (size_t l = 0; l < model.links.size(); ++l) {
+    if (wheel[l]) continue;
+    for (const UrdfCollision& c : model.links[l].collisions) {
+      const Eigen::Vector3d p = lowest_point(c, rest[l] * c.origin);
+      lowest = std::min(lowest, p.z());
+      const double h = p.z() - floor_z, x = p.x() - x_axle;  // nose up by t lifts it by x t
+      if (std::abs(x) < 1e-2) {
+        if (h < -kTol)
+          fail(profile, "link '" + model.links[l].name + "' reaches " + std::to_string(-1e3 * h) +
+                            " mm below the drive wheels' bottom " +
+                            "beside the axle: the wheels cannot touch the floor");
+        continue;
+      }
+      const double bound = -(h + kTol) / x;  // h + kTol + x t >= 0
+      if (x > 0 && bound > lo) lo = bound, lo_link = model.links[l].name;
+      if (x < 0 && bound < hi) hi = bound, hi_link = model.links[l].name;
+    }
+  }
+  if (lo > hi)
+    fail(profile, "the drive wheels cannot touch the floor: link '" + lo_link + "' (ahead) and " +
+                      "link '" + hi_link + "' (behind) reach below the wheels' bottom and " +
+                      "hold them up; expected the wheels and casters to stand level (check " +
+                      "the caster joints' z in " + profile.urdf.string() + ")");
+  return std::max(base_height, -lowest);
+}
+
 }  // namespace
 
 SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOptions& options)
     : world_(world), profile_(profile), firmware_(profile.firmware), motor_(profile.motor) {
-  UrdfModel model = load_urdf(profile.urdf);
+  UrdfLoadOptions load;
+  load.package_path = profile.package_path;
+  UrdfModel model = load_urdf(profile.urdf, load);
   try {
     apply(model, options.body);
   } catch (const std::invalid_argument& e) {
@@ -38,57 +134,76 @@ SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOpti
   if (!std::isfinite(scale) || !(scale > 0))
     fail(profile, "wheel_radius_scale: expected a finite number > 0, got " + std::to_string(scale));
   const auto rest = rest_frames(model);
+  // A profile built or changed in code may set only the single-joint names: when they disagree
+  // with the list's first, the single name is what the caller meant.
+  const std::vector<std::string>* lists[2] = {&profile.left_wheel_joints,
+                                              &profile.right_wheel_joints};
+  const std::string* singles[2] = {&profile.left_wheel_joint, &profile.right_wheel_joint};
+  std::vector<std::string> fallback[2] = {{profile.left_wheel_joint}, {profile.right_wheel_joint}};
+  for (int i = 0; i < 2; ++i)
+    if (lists[i]->empty() || lists[i]->front() != *singles[i]) lists[i] = &fallback[i];
   const std::string keys[2] = {"left_wheel_joint", "right_wheel_joint"};
-  const std::string names[2] = {profile.left_wheel_joint, profile.right_wheel_joint};
   double base_height = 0;
+  std::vector<int> wheel_links;      // the drive wheels' links
+  std::vector<double> wheel_bottom;  // their lowest point's z in the root frame
+  std::vector<std::string> all_names;
   for (int i = 0; i < 2; ++i) {
-    const std::string where = keys[i] + " '" + names[i] + "'";
-    const int j = model.joint_index(names[i]);
-    if (j < 0) fail(profile, where + ": no such joint in " + profile.urdf.string());
-    const UrdfJoint& joint = model.joints[j];
-    if (joint.type != UrdfJoint::Type::Continuous)
-      fail(profile, where + ": a drive wheel needs a continuous joint, this one is " +
-                        (joint.type == UrdfJoint::Type::Fixed      ? "fixed"
-                         : joint.type == UrdfJoint::Type::Revolute ? "revolute"
-                                                                   : "prismatic"));
-    if (names[0] == names[1]) fail(profile, "left and right wheel joints are the same joint");
-    const Eigen::Isometry3d& wheel = rest[joint.child];
-    const Eigen::Vector3d axis = wheel.linear() * joint.axis;  // in the root (body) frame
-    if (std::abs(axis.y()) < 0.99)
-      fail(profile, where + ": axis is not lateral (body y) at rest; not a drive wheel");
-    sign_[i] = axis.y() > 0 ? 1.0 : -1.0;  // + about +y rolls forward on a floor below
-    // The wheel's radius and centre: its cylinder (or sphere) collision.
-    UrdfLink& link = model.links[joint.child];
-    bool found = false;
-    for (UrdfCollision& c : link.collisions) {
-      const Eigen::Isometry3d f = wheel * c.origin;
-      const bool cylinder = c.geometry.type == Geometry::Type::Cylinder &&
-                            std::abs(f.linear().col(2).dot(axis)) > 1 - 1e-6;
-      if (cylinder || c.geometry.type == Geometry::Type::Sphere) {
-        if (scale != 1) {
-          // The tyre visual of the same radius follows, so a render shows the wheel that rolls.
-          for (UrdfVisual& v : link.visuals)
-            if (v.geometry.type == c.geometry.type && v.geometry.size.x() == c.geometry.size.x())
-              v.geometry.size.head<2>() *= scale;
-          if (c.geometry.type == Geometry::Type::Sphere)
-            c.geometry.size *= scale;
-          else
-            c.geometry.size.head<2>() *= scale;
+    for (const std::string& name : *lists[i]) {
+      const std::string where = keys[i] + " '" + name + "'";
+      const int j = model.joint_index(name);
+      if (j < 0) fail(profile, where + ": no such joint in " + profile.urdf.string());
+      const UrdfJoint& joint = model.joints[j];
+      if (joint.type != UrdfJoint::Type::Continuous)
+        fail(profile, where + ": a drive wheel needs a continuous joint, this one is " +
+                          (joint.type == UrdfJoint::Type::Fixed      ? "fixed"
+                           : joint.type == UrdfJoint::Type::Revolute ? "revolute"
+                                                                     : "prismatic"));
+      for (const auto& other : all_names)
+        if (other == name) fail(profile, "left and right wheel joints are the same joint");
+      all_names.push_back(name);
+      const Eigen::Isometry3d& wheel = rest[joint.child];
+      const Eigen::Vector3d axis = wheel.linear() * joint.axis;  // in the root (body) frame
+      if (std::abs(axis.y()) < 0.99)
+        fail(profile, where + ": axis is not lateral (body y) at rest; not a drive wheel");
+      const double sign = axis.y() > 0 ? 1.0 : -1.0;  // + about +y rolls forward on a floor below
+      // The wheel's radius and centre: its cylinder (or sphere) collision.
+      UrdfLink& link = model.links[joint.child];
+      bool found = false;
+      for (UrdfCollision& c : link.collisions) {
+        const Eigen::Isometry3d f = wheel * c.origin;
+        const bool cylinder = c.geometry.type == Geometry::Type::Cylinder &&
+                              std::abs(f.linear().col(2).dot(axis)) > 1 - 1e-6;
+        if (cylinder || c.geometry.type == Geometry::Type::Sphere) {
+          if (scale != 1) {
+            // The tyre visual of the same radius follows, so a render shows the wheel that rolls.
+            for (UrdfVisual& v : link.visuals)
+              if (v.geometry.type == c.geometry.type && v.geometry.size.x() == c.geometry.size.x())
+                v.geometry.size.head<2>() *= scale;
+            if (c.geometry.type == Geometry::Type::Sphere)
+              c.geometry.size *= scale;
+            else
+              c.geometry.size.head<2>() *= scale;
+          }
+          if (joints_[i].empty()) radius_[i] = c.geometry.size.x();
+          base_height = std::max(base_height, c.geometry.size.x() - f.translation().z());
+          wheel_links.push_back(joint.child);
+          wheel_bottom.push_back(f.translation().z() - c.geometry.size.x());
+          if ((i == 0) != (f.translation().y() > 0))
+            fail(profile, where + ": the wheel is on the " + (i == 0 ? "right" : "left") +
+                              " side (body y " + std::to_string(f.translation().y()) + " m)");
+          found = true;
+          break;
         }
-        radius_[i] = c.geometry.size.x();
-        base_height = std::max(base_height, radius_[i] - f.translation().z());
-        if ((i == 0) != (f.translation().y() > 0))
-          fail(profile, where + ": the wheel is on the " + (i == 0 ? "right" : "left") +
-                            " side (body y " + std::to_string(f.translation().y()) + " m)");
-        found = true;
-        break;
       }
+      if (!found)
+        fail(profile, where + ": link '" + link.name +
+                          "' has no cylinder (about the axis) or sphere collision to roll on");
+      joints_[i].push_back(j);
+      signs_[i].push_back(sign);
     }
-    if (!found)
-      fail(profile, where + ": link '" + link.name +
-                        "' has no cylinder (about the axis) or sphere collision to roll on");
-    joint_[i] = j;
   }
+  base_height =
+      check_stance(model, rest, profile, all_names, wheel_links, wheel_bottom, base_height);
 
   MultiBodyOptions mb;
   mb.base_pose = Eigen::Isometry3d::Identity();
@@ -98,9 +213,11 @@ SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOpti
   mb.friction = options.tyre_friction;
   mb.rolling_friction = options.rolling_friction;
   mb.joint_friction = options.joint_friction;
+  for (const auto& [link, c] : profile.contact)
+    mb.link_contact[link] = {c.friction, c.rolling_friction, c.restitution, c.stiffness, c.damping};
   // Rotor inertia reflected through the gearbox, added to each wheel about its axis (Bullet's
   // multibody has no joint armature; the result is the same for the wheel's spin).
-  for (const auto& n : names) mb.joint_armature[n] = motor_.reflected_inertia();
+  for (const auto& n : all_names) mb.joint_armature[n] = motor_.reflected_inertia();
   body_ = std::make_unique<UrdfMultiBody>(world, std::move(model), mb);
 
   const double servo_period = firmware_.servo_period();
@@ -124,11 +241,13 @@ SimRobot::~SimRobot() {
 
 void SimRobot::apply_torques() {
   const double duty[2] = {duty_.left, duty_.right};
-  for (int i = 0; i < 2; ++i) {
-    const double speed = sign_[i] * body_->joint_velocity(joint_[i]);
-    out_[i] = motor_.torque(duty[i], speed);
-    body_->add_joint_torque(joint_[i], sign_[i] * out_[i].torque);
-  }
+  for (int i = 0; i < 2; ++i)
+    for (size_t k = 0; k < joints_[i].size(); ++k) {
+      const double speed = signs_[i][k] * body_->joint_velocity(joints_[i][k]);
+      const Motor::Output out = motor_.torque(duty[i], speed);
+      if (k == 0) out_[i] = out;  // the side's first motor is the one reported
+      body_->add_joint_torque(joints_[i][k], signs_[i][k] * out.torque);
+    }
 }
 
 void SimRobot::servo(double time) {
@@ -138,17 +257,20 @@ void SimRobot::servo(double time) {
 EncoderCounts SimRobot::encoders() const {
   const double per_rad = profile_.firmware.encoder_ticks_per_rev / (2 * std::numbers::pi);
   auto ticks = [&](int i) {
+    double angle = 0;
+    for (size_t k = 0; k < joints_[i].size(); ++k)
+      angle += signs_[i][k] * body_->joint_position(joints_[i][k]);
     return static_cast<std::int64_t>(
-        std::floor(sign_[i] * body_->joint_position(joint_[i]) * per_rad));
+        std::floor(angle / static_cast<double>(joints_[i].size()) * per_rad));
   };
   return {ticks(0), ticks(1)};
 }
 
 double SimRobot::wheel_speed_left() const {
-  return sign_[0] * body_->joint_velocity(joint_[0]);
+  return signs_[0][0] * body_->joint_velocity(joints_[0][0]);
 }
 double SimRobot::wheel_speed_right() const {
-  return sign_[1] * body_->joint_velocity(joint_[1]);
+  return signs_[1][0] * body_->joint_velocity(joints_[1][0]);
 }
 
 Pose2 SimRobot::true_pose() const {

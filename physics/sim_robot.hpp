@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "core/types.hpp"
 #include "physics/urdf_loader.hpp"
@@ -31,8 +32,10 @@ struct SimRobotOptions {
 class SimRobot {
  public:
   // Loads profile.urdf and applies options.body; throws naming the joint if a wheel joint is
-  // missing, not continuous, not lateral, or on the wrong side; throws if the servo rate does not
-  // divide the physics rate.
+  // missing, not continuous, not lateral, or on the wrong side, or if a wheel cannot touch the
+  // floor (another collision holds it up); throws if the servo rate does not divide the physics
+  // rate. Every joint of a side gets its own motor and the side's duty; the side's encoder reads
+  // their mean angle.
   SimRobot(World& world, const RobotProfile& profile, const SimRobotOptions& options = {});
   ~SimRobot();
   SimRobot(const SimRobot&) = delete;
@@ -51,8 +54,10 @@ class SimRobot {
   double wheel_speed_right() const;  // rad/s, + forward
   double wheel_radius_left() const { return radius_[0]; }   // m, from the URDF's collision
   double wheel_radius_right() const { return radius_[1]; }  // m
-  WheelDuty duty() const { return duty_; }                  // as last set by the firmware
-  Motor::Output motor_left() const { return out_[0]; }      // last step's motor state
+  // URDF joint indices of a side's drive wheels (0 left, 1 right).
+  const std::vector<int>& wheel_joints(int side) const { return joints_[side]; }
+  WheelDuty duty() const { return duty_; }              // as last set by the firmware
+  Motor::Output motor_left() const { return out_[0]; }  // last step's motor state
   Motor::Output motor_right() const { return out_[1]; }
 
  private:
@@ -64,8 +69,8 @@ class SimRobot {
   Firmware firmware_;
   Motor motor_;
   std::unique_ptr<UrdfMultiBody> body_;
-  int joint_[2] = {-1, -1};  // URDF joint index, left and right
-  double sign_[2] = {1, 1};  // +1 where the joint's positive rotation drives forward
+  std::vector<int> joints_[2];    // URDF joint indices, left and right
+  std::vector<double> signs_[2];  // +1 where the joint's positive rotation drives forward
   double radius_[2] = {0, 0};
   std::int64_t servo_every_ = 1;  // physics steps per servo period
   WheelDuty duty_;

@@ -2,6 +2,7 @@
 
 #include <btBulletDynamicsCommon.h>
 #include <console_bridge/console.h>
+#include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <BulletDynamics/Featherstone/btMultiBody.h>
@@ -20,6 +21,7 @@
 #include <stdexcept>
 
 #include "core/format.hpp"
+#include "physics/mesh.hpp"
 #include "physics/world.hpp"
 
 namespace tracklab {
@@ -138,7 +140,113 @@ void check_numbers(const std::string& xml, const std::filesystem::path& file) {
   }
 }
 
+// Xacro (ROS's XML macro language) is not URDF: its ${...} and $(arg ...) reach urdfdom as text.
+// Refused with the first line that uses it and how to expand it. Comments are skipped and a bare
+// xmlns:xacro declaration is harmless: published plain URDFs often keep both from their xacro.
+void refuse_xacro(const std::string& xml, const std::filesystem::path& file) {
+  std::string text = xml;  // comments blanked, newlines kept for the line numbers
+  for (size_t open = text.find("<!--"); open != std::string::npos; open = text.find("<!--", open)) {
+    const size_t close = text.find("-->", open + 4);
+    const size_t end = close == std::string::npos ? text.size() : close + 3;
+    for (size_t i = open; i < end; ++i)
+      if (text[i] != '\n') text[i] = ' ';
+    open = end;
+  }
+  for (const char* mark : {"<xacro:", "$(", "${"}) {
+    const size_t at = text.find(mark);
+    if (at == std::string::npos) continue;
+    const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(at), '\n');
+    fail(file, "line " + std::to_string(line) + ": '" + mark +
+                   "': this is a xacro file, not plain URDF; expand it first with ROS's xacro "
+                   "tool: `xacro " +
+                   file.filename().string() +
+                   " > robot.urdf` (add NAME:=VALUE "
+                   "for its arguments), then load robot.urdf");
+  }
+}
+
+// <gazebo reference="LINK"> blocks: mu1, mu2, kp, kd as Gazebo classic reads them. A block for
+// a joint or for the whole model (no reference) holds no contact material and is skipped.
+void read_gazebo(const std::string& xml, const std::filesystem::path& file, UrdfModel& model,
+                 const urdf::ModelInterface& parsed) {
+  TiXmlDocument doc;
+  doc.Parse(xml.c_str());
+  const TiXmlElement* robot = doc.RootElement();
+  if (!robot) return;
+  for (const TiXmlElement* g = robot->FirstChildElement("gazebo"); g;
+       g = g->NextSiblingElement("gazebo")) {
+    const char* ref = g->Attribute("reference");
+    if (!ref) continue;
+    const std::string where =
+        "line " + std::to_string(g->Row()) + ": <gazebo reference=\"" + ref + "\">";
+    const int l = model.link_index(ref);
+    if (l < 0) {
+      if (parsed.getJoint(ref)) continue;
+      fail(file, where + ": no link (or joint) of that name");
+    }
+    auto number = [&](const char* tag, bool positive) -> std::optional<double> {
+      const TiXmlElement* e = g->FirstChildElement(tag);
+      if (!e) return std::nullopt;
+      const char* text = e->GetText();
+      char* end = nullptr;
+      const double v = text ? std::strtod(text, &end) : std::nan("");
+      while (end && std::isspace(static_cast<unsigned char>(*end))) ++end;
+      if (!text || end == text || *end != '\0' || !std::isfinite(v) || v < 0 ||
+          (positive && v == 0))
+        fail(file, where + ": <" + tag + ">" + (text ? text : "") + "</" + tag +
+                       ">: expected a finite number " + (positive ? "> 0" : ">= 0"));
+      return v;
+    };
+    ContactParams& c = model.links[l].contact;
+    const auto mu1 = number("mu1", false), mu2 = number("mu2", false);
+    // Gazebo's ODE has a friction pyramid (mu1 along fdir1, mu2 across); Bullet's cone is round:
+    // the smaller one, so neither direction grips more than the URDF says.
+    if (mu1 && mu2)
+      c.friction = std::min(*mu1, *mu2);
+    else if (mu1 || mu2)
+      c.friction = mu1 ? *mu1 : *mu2;
+    c.stiffness = number("kp", true);
+    c.damping = number("kd", false);
+    if (c.damping && !c.stiffness) c.damping.reset();  // Bullet takes the pair together
+  }
+}
+
+// A mesh geometry's file resolved and checked; a collision mesh's vertices read and scaled.
+void resolve_mesh(Geometry& g, std::vector<Eigen::Vector3d>* points,
+                  const std::filesystem::path& file,
+                  const std::vector<std::filesystem::path>& search, const std::string& where) {
+  if (g.type != Geometry::Type::Mesh) return;
+  std::filesystem::path path;
+  try {
+    path = resolve_mesh_uri(g.mesh, file.parent_path(), search);
+    if (points) {
+      *points = load_mesh_vertices(path);
+      for (auto& p : *points) p = p.cwiseProduct(g.size);
+    } else {
+      std::error_code ec;
+      if (!std::filesystem::is_regular_file(path, ec))
+        throw std::runtime_error(path.string() + ": no such file");
+      if (!std::ifstream(path)) throw std::runtime_error(path.string() + ": cannot read the file");
+    }
+  } catch (const std::runtime_error& e) {
+    fail(file, where + " mesh '" + g.mesh + "': " + e.what());
+  }
+  g.mesh = path.string();
+}
+
 }  // namespace
+
+ContactParams ContactParams::merged(const ContactParams& over) const {
+  ContactParams out = *this;
+  if (over.friction) out.friction = over.friction;
+  if (over.rolling_friction) out.rolling_friction = over.rolling_friction;
+  if (over.restitution) out.restitution = over.restitution;
+  if (over.stiffness) {
+    out.stiffness = over.stiffness;
+    out.damping = over.damping;
+  }
+  return out;
+}
 
 int UrdfModel::link_index(const std::string& n) const {
   for (size_t i = 0; i < links.size(); ++i)
@@ -158,16 +266,19 @@ double UrdfModel::total_mass() const {
   return m;
 }
 
-UrdfModel load_urdf(const std::filesystem::path& file) {
+UrdfModel load_urdf(const std::filesystem::path& file, const UrdfLoadOptions& options) {
   std::ifstream in(file);
   if (!in) fail(file, "cannot open the URDF file");
   std::stringstream buf;
   buf << in.rdbuf();
-  return parse_urdf(buf.str(), file);
+  return parse_urdf(buf.str(), file, options);
 }
 
-UrdfModel parse_urdf(const std::string& xml, const std::filesystem::path& file) {
+UrdfModel parse_urdf(const std::string& xml, const std::filesystem::path& file,
+                     const UrdfLoadOptions& options) {
+  refuse_xacro(xml, file);
   check_numbers(xml, file);
+  const auto search = package_search_path(options.package_path);
 
   urdf::ModelInterfaceSharedPtr parsed;
   std::string messages;
@@ -246,6 +357,7 @@ UrdfModel parse_urdf(const std::string& xml, const std::filesystem::path& file) 
     for (const auto& v : link->visual_array) {
       UrdfVisual vis;
       vis.geometry = to_geometry(v->geometry, file, where + " visual");
+      resolve_mesh(vis.geometry, nullptr, file, search, where + " visual");
       vis.origin = to_iso(v->origin);
       if (!finite(vis.origin)) fail(file, where + ": visual origin has a non-finite value");
       if (v->material) {
@@ -258,8 +370,7 @@ UrdfModel parse_urdf(const std::string& xml, const std::filesystem::path& file) 
     for (const auto& c : link->collision_array) {
       UrdfCollision col;
       col.geometry = to_geometry(c->geometry, file, where + " collision");
-      if (col.geometry.type == Geometry::Type::Mesh)
-        fail(file, where + ": mesh collisions are not supported (use box, cylinder or sphere)");
+      resolve_mesh(col.geometry, &col.points, file, search, where + " collision");
       col.origin = to_iso(c->origin);
       if (!finite(col.origin)) fail(file, where + ": collision origin has a non-finite value");
       out.collisions.push_back(col);
@@ -333,6 +444,7 @@ UrdfModel parse_urdf(const std::string& xml, const std::filesystem::path& file) 
   for (size_t l = 0; l < model.links.size(); ++l)
     if (model.links[l].parent_joint >= 0)
       model.joints[model.links[l].parent_joint].child = static_cast<int>(l);
+  read_gazebo(xml, file, model, *parsed);
   return model;
 }
 
@@ -400,6 +512,92 @@ Eigen::Isometry3d eig(const btTransform& t) {
   return out;
 }
 
+// A collision mesh as Bullet's convex hull of its vertices (a wheel or caster mesh is convex
+// enough; a concave body would need a decomposition that no published diff-drive URDF needs).
+std::unique_ptr<btConvexInternalShape> make_hull(const std::vector<Eigen::Vector3d>& points) {
+  auto hull = std::make_unique<btConvexHullShape>();
+  for (const auto& p : points) hull->addPoint(bt(p), false);
+  hull->recalcLocalAabb();
+  hull->optimizeConvexHull();
+  return hull;
+}
+
+// Each collider's compound children: which URDF link each came from and its contact material.
+// The collider's user pointer points here, for the contact callback and links_in_contact().
+struct ColliderMaterial {
+  std::vector<int> child_link;
+  std::vector<ContactParams> child;
+};
+
+// Bullet asks this for every new or refreshed contact point of a collider flagged
+// CF_CUSTOM_MATERIAL_CALLBACK (only those with a link's own material): the compound child's
+// material replaces the collider's, combined with the other object's as Bullet combines them.
+void apply_material(btManifoldPoint& cp, const btCollisionObject* self, int index,
+                    const btCollisionObject* other) {
+  if (!(self->getCollisionFlags() & btCollisionObject::CF_CUSTOM_MATERIAL_CALLBACK)) return;
+  const auto* m = static_cast<const ColliderMaterial*>(self->getUserPointer());
+  if (!m || index < 0 || index >= static_cast<int>(m->child.size())) return;
+  const ContactParams& c = m->child[index];
+  const double f = c.friction.value_or(self->getFriction());
+  const double rf = c.rolling_friction.value_or(self->getRollingFriction());
+  const double e = c.restitution.value_or(self->getRestitution());
+  constexpr double kMax = 10;  // Bullet's own clamp (btManifoldResult MAX_FRICTION)
+  cp.m_combinedFriction = std::clamp(f * other->getFriction(), -kMax, kMax);
+  cp.m_combinedRollingFriction =
+      std::clamp(rf * other->getFriction() + other->getRollingFriction() * f, -kMax, kMax);
+  cp.m_combinedRestitution = e * other->getRestitution();
+  if (c.stiffness) {
+    cp.m_combinedContactStiffness1 = *c.stiffness;
+    cp.m_combinedContactDamping1 = c.damping.value_or(0);
+    cp.m_contactPointFlags |= BT_CONTACT_FLAG_CONTACT_STIFFNESS_DAMPING;
+  }
+}
+
+bool contact_added(btManifoldPoint& cp, const btCollisionObjectWrapper* w0, int, int i0,
+                   const btCollisionObjectWrapper* w1, int, int i1) {
+  apply_material(cp, w0->getCollisionObject(), i0, w1->getCollisionObject());
+  apply_material(cp, w1->getCollisionObject(), i1, w0->getCollisionObject());
+  return true;
+}
+
+// Every link's material: the URDF's <gazebo> values under the options' (the profile's), checked.
+std::vector<ContactParams> link_materials(const UrdfModel& model, const MultiBodyOptions& options,
+                                          const std::filesystem::path& file) {
+  for (const auto& [name, c] : options.link_contact)
+    if (model.link_index(name) < 0)
+      throw std::runtime_error(file.string() + ": contact material for link '" + name +
+                               "': no such link");
+  std::vector<ContactParams> out;
+  for (const UrdfLink& link : model.links) {
+    ContactParams c = link.contact;
+    if (auto it = options.link_contact.find(link.name); it != options.link_contact.end())
+      c = c.merged(it->second);
+    auto check = [&](const std::optional<double>& v, const char* key, double hi) {
+      if (v && !(std::isfinite(*v) && *v >= 0 && *v <= hi))
+        throw std::runtime_error(file.string() + ": link '" + link.name + "' contact " + key +
+                                 ": expected a finite number in [0, " + format_number(hi) +
+                                 "], got " + format_number(*v));
+    };
+    check(c.friction, "friction", 10);
+    check(c.rolling_friction, "rolling_friction", 1);
+    check(c.restitution, "restitution", 1);
+    check(c.stiffness, "stiffness", 1e12);
+    check(c.damping, "damping", 1e9);
+    if (c.stiffness && !(*c.stiffness > 0))
+      throw std::runtime_error(file.string() + ": link '" + link.name +
+                               "' contact stiffness: expected a number > 0");
+    out.push_back(c);
+  }
+  return out;
+}
+
+// Installed before main (Bullet's hook is one global pointer), so no thread ever sees it change;
+// it acts only on flagged colliders, so robots without link materials step exactly as before.
+const bool contact_callback_installed = [] {
+  gContactAddedCallback = &contact_added;
+  return true;
+}();
+
 }  // namespace
 
 // One rigid body of the multibody: a movable-jointed link plus everything fixed to it.
@@ -421,7 +619,9 @@ struct UrdfMultiBody::Impl {
   std::vector<std::unique_ptr<btCollisionShape>> shapes;
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
   std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints;
-  std::vector<std::pair<int, double>> damping;  // Bullet link, N m s/rad
+  std::vector<std::pair<int, double>> damping;               // Bullet link, N m s/rad
+  std::vector<std::unique_ptr<ColliderMaterial>> materials;  // per collider, same order
+  std::vector<ContactParams> link_contact;                   // per URDF link, merged
   int hook = -1;
   mutable btAlignedObjectArray<btQuaternion> scratch_rot;
   mutable btAlignedObjectArray<btVector3> scratch_pos;
@@ -556,6 +756,23 @@ UrdfMultiBody::UrdfMultiBody(World& world, UrdfModel model, const MultiBodyOptio
 
   // Colliders: one compound per body holding its links' primitives, in the body's COM frame.
   std::vector<std::unique_ptr<btCompoundShape>> compounds(im.bodies.size());
+  std::vector<std::vector<int>> child_links(im.bodies.size());  // compound child -> URDF link
+  im.link_contact = link_materials(model_, options, file);
+  // The collider's table of child links and materials; flagged for the callback if any is set.
+  auto attach_materials = [&im](btMultiBodyLinkCollider& col, const std::vector<int>& links) {
+    auto m = std::make_unique<ColliderMaterial>();
+    m->child_link = links;
+    bool any = false;
+    for (int l : links) {
+      m->child.push_back(im.link_contact[l]);
+      any = any || !im.link_contact[l].empty();
+    }
+    col.setUserPointer(m.get());
+    if (any)
+      col.setCollisionFlags(col.getCollisionFlags() |
+                            btCollisionObject::CF_CUSTOM_MATERIAL_CALLBACK);
+    im.materials.push_back(std::move(m));
+  };
   for (size_t l = 0; l < nl; ++l) {
     const int bi = im.link_body[l];
     const Body& b = im.bodies[bi];
@@ -580,12 +797,15 @@ UrdfMultiBody::UrdfMultiBody(World& world, UrdfModel model, const MultiBodyOptio
           if (std::abs(axis.dot(j->axis)) > 1 - 1e-9 && on_axis)
             margin = std::min(0.5 * s.z(), 0.5 * s.x());
         }
+      } else if (c.geometry.type == Geometry::Type::Mesh) {
+        shape = make_hull(c.points);
       } else {
         shape = std::make_unique<btSphereShape>(s.x());  // its margin is its radius
       }
       if (c.geometry.type != Geometry::Type::Sphere) shape->setMargin(margin);
       if (!compounds[bi]) compounds[bi] = std::make_unique<btCompoundShape>(false);
       compounds[bi]->addChildShape(bt(local), shape.get());
+      child_links[bi].push_back(static_cast<int>(l));
       im.shapes.push_back(std::move(shape));
     }
   }
@@ -598,6 +818,7 @@ UrdfMultiBody::UrdfMultiBody(World& world, UrdfModel model, const MultiBodyOptio
     col->setRollingFriction(options.rolling_friction);
     col->setSpinningFriction(options.spinning_friction);
     col->setRestitution(0);
+    attach_materials(*col, child_links[bi]);
     world_.bullet().addCollisionObject(col.get(), btBroadphaseProxy::DefaultFilter,
                                        btBroadphaseProxy::AllFilter);
     if (link < 0)
@@ -713,6 +934,35 @@ std::vector<UrdfMultiBody::PlacedVisual> UrdfMultiBody::visuals() const {
       out.push_back({static_cast<int>(l), &v, link * v.origin});
   }
   return out;
+}
+
+std::vector<int> UrdfMultiBody::links_in_contact(double distance) const {
+  std::set<int> links;
+  btDispatcher* d = world_.bullet().getDispatcher();
+  for (int i = 0; i < d->getNumManifolds(); ++i) {
+    const btPersistentManifold* m = d->getManifoldByIndexInternal(i);
+    for (int side = 0; side < 2; ++side) {
+      const btCollisionObject* o = side == 0 ? m->getBody0() : m->getBody1();
+      const auto* mine = static_cast<const ColliderMaterial*>(o->getUserPointer());
+      bool ours = false;
+      for (const auto& c : impl_->colliders) ours = ours || c.get() == o;
+      if (!ours || !mine) continue;
+      for (int p = 0; p < m->getNumContacts(); ++p) {
+        const btManifoldPoint& pt = m->getContactPoint(p);
+        const int child = side == 0 ? pt.m_index0 : pt.m_index1;
+        if (pt.getDistance() > distance) continue;
+        if (child >= 0 && child < static_cast<int>(mine->child_link.size()))
+          links.insert(mine->child_link[child]);
+      }
+    }
+  }
+  return {links.begin(), links.end()};
+}
+
+ContactParams UrdfMultiBody::link_contact(int link) const {
+  if (link < 0 || link >= static_cast<int>(impl_->link_contact.size()))
+    fail(model_.file, "link index " + std::to_string(link) + " out of range");
+  return impl_->link_contact[link];
 }
 
 }  // namespace tracklab

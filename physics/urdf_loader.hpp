@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,7 +25,21 @@ struct Geometry {
   Type type = Type::Box;
   // box: edge lengths; cylinder: (radius, radius, length); sphere: (r, r, r); mesh: scale.
   Eigen::Vector3d size = Eigen::Vector3d::Zero();
-  std::string mesh;  // mesh filename as the URDF writes it (visuals only)
+  std::string mesh;  // mesh file, resolved (package://, file://, relative) to an absolute path
+};
+
+// A link's contact material against what it touches; unset values fall back to the multibody's
+// (MultiBodyOptions). Bullet combines friction and restitution by product with the other
+// object's, rolling friction as Bullet does (mine x its friction + its x my friction).
+struct ContactParams {
+  std::optional<double> friction;          // Coulomb coefficient; gazebo: the smaller of mu1, mu2
+  std::optional<double> rolling_friction;  // m, lever arm of the rolling-resistance torque
+  std::optional<double> restitution;       // 0..1
+  std::optional<double> stiffness;         // N/m, contact spring; gazebo kp
+  std::optional<double> damping;           // N s/m, contact damper; gazebo kd (needs stiffness)
+  bool empty() const { return !friction && !rolling_friction && !restitution && !stiffness; }
+  // `over` wins field by field.
+  ContactParams merged(const ContactParams& over) const;
 };
 
 struct UrdfVisual {
@@ -35,6 +50,8 @@ struct UrdfVisual {
 
 struct UrdfCollision {
   Geometry geometry;
+  // A mesh collision: its vertices, scaled, in the collision frame (the convex hull's points).
+  std::vector<Eigen::Vector3d> points;
   Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  // in the link frame
 };
 
@@ -47,6 +64,7 @@ struct UrdfLink {
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  // kg m^2 about the COM, inertial frame
   std::vector<UrdfVisual> visuals;
   std::vector<UrdfCollision> collisions;
+  ContactParams contact;  // from the URDF's <gazebo reference="LINK"> block (mu1, mu2, kp, kd)
 };
 
 struct UrdfJoint {
@@ -71,12 +89,21 @@ struct UrdfModel {
   double total_mass() const;                       // kg, sum of the links' masses
 };
 
+// Where meshes are looked for.
+struct UrdfLoadOptions {
+  // Folders for package://NAME/... URIs, searched before ROS_PACKAGE_PATH's (--package-path).
+  std::vector<std::filesystem::path> package_path;
+};
+
 // Parses and validates; throws std::runtime_error "FILE: ..." (urdfdom's own message on a parse
 // error; link or joint name on bad mass, inertia, geometry, limits or a non-finite number; both
-// joints of a link with two parents, the links of a closed chain off the root's tree).
-UrdfModel load_urdf(const std::filesystem::path& file);
-// The same on URDF text; `file` names it in errors and becomes UrdfModel::file (the fuzz entry).
-UrdfModel parse_urdf(const std::string& xml, const std::filesystem::path& file);
+// joints of a link with two parents, the links of a closed chain off the root's tree; a xacro
+// file, with how to expand it; a mesh that cannot be found or read, naming the link).
+UrdfModel load_urdf(const std::filesystem::path& file, const UrdfLoadOptions& options = {});
+// The same on URDF text; `file` names it in errors and becomes UrdfModel::file (the fuzz entry);
+// relative mesh names are resolved against its folder.
+UrdfModel parse_urdf(const std::string& xml, const std::filesystem::path& file,
+                     const UrdfLoadOptions& options = {});
 
 // Robot-to-robot variation of a body's inertial properties, applied to a loaded model.
 struct BodyVariation {
@@ -109,6 +136,8 @@ struct MultiBodyOptions {
   // N m or N by joint name (Coulomb); overrides the URDF's <dynamics friction>.
   std::map<std::string, double> joint_friction;
   std::map<std::string, double> joint_armature;  // kg m^2 (or kg) added about the joint axis
+  // Contact material by link name, over the URDF's own (UrdfLink::contact) field by field.
+  std::map<std::string, ContactParams> link_contact;
 };
 
 // A UrdfModel living in a World as one btMultiBody. Fixed joints are merged into their parent
@@ -144,6 +173,12 @@ class UrdfMultiBody {
     Eigen::Isometry3d pose;  // world pose of the visual's frame
   };
   std::vector<PlacedVisual> visuals() const;
+
+  // URDF links (indices, ascending) with a contact point within `distance` m of another object
+  // (the floor) after the last step.
+  std::vector<int> links_in_contact(double distance = 1e-3) const;
+  // The contact material each link's colliders use (the options' and the URDF's merged).
+  ContactParams link_contact(int link) const;
 
  private:
   struct Impl;

@@ -69,6 +69,31 @@ class MapReader {
     return v;
   }
 
+  bool has(const std::string& key) const {
+    const YAML::Node n = node_[key];
+    return n.IsDefined() && !n.IsNull();
+  }
+
+  // A non-empty list of non-empty strings.
+  std::vector<std::string> strings(const std::string& key) {
+    YAML::Node n = get(key);
+    if (!n.IsSequence() || n.size() == 0) fail(n, join(key), "expected a non-empty list of names");
+    std::vector<std::string> out;
+    for (const auto& e : n) {
+      if (!e.IsScalar() || e.Scalar().empty()) fail(e, join(key), "expected a non-empty string");
+      out.push_back(e.Scalar());
+    }
+    return out;
+  }
+
+  // Every key of this map, in file order.
+  std::vector<std::string> keys() const {
+    std::vector<std::string> out;
+    for (auto it = node_.begin(); it != node_.end(); ++it)
+      out.push_back(it->first.as<std::string>());
+    return out;
+  }
+
   // Throws naming the file, the line of `key` (already read) and its path.
   [[noreturn]] void fail_key(const std::string& key, const std::string& what) const {
     fail(node_[key], join(key), what);
@@ -337,8 +362,51 @@ RobotProfile load_profile(const std::filesystem::path& file) {
   p.file = file;
   MapReader top(root, "", name);
   p.urdf = file.parent_path() / top.string("urdf");
-  p.left_wheel_joint = top.string("left_wheel_joint");
-  p.right_wheel_joint = top.string("right_wheel_joint");
+  // One drive joint per side (left_wheel_joint) or a group driven together (left_wheel_joints).
+  for (const char* side : {"left", "right"}) {
+    const std::string one = std::string(side) + "_wheel_joint", many = one + "s";
+    if (top.has(one) && top.has(many))
+      top.fail_key(many, "give " + one + " or " + many + ", not both");
+    auto& list = side[0] == 'l' ? p.left_wheel_joints : p.right_wheel_joints;
+    list = top.has(many) ? top.strings(many) : std::vector<std::string>{top.string(one)};
+    for (size_t i = 0; i < list.size(); ++i)
+      for (size_t k = 0; k < i; ++k)
+        if (list[i] == list[k]) top.fail_key(many, "joint '" + list[i] + "' is listed twice");
+    (side[0] == 'l' ? p.left_wheel_joint : p.right_wheel_joint) = list.front();
+  }
+  for (const auto& l : p.left_wheel_joints)
+    for (const auto& r : p.right_wheel_joints)
+      if (l == r)
+        throw std::runtime_error(name + ": joint '" + l + "' drives both the left and right side");
+  if (top.has("package_path"))
+    for (const std::string& dir : top.strings("package_path"))
+      p.package_path.push_back(file.parent_path() / dir);
+  if (top.has("contact")) {
+    MapReader contact = top.map("contact");
+    for (const std::string& link : contact.keys()) {
+      MapReader c = contact.map(link);
+      LinkContact lc;
+      auto opt = [&](const char* key, Range range, double hi, const char* unit) {
+        std::optional<double> v;
+        if (c.has(key)) {
+          v = c.number(key, range, unit);
+          if (*v > hi)
+            c.fail_key(key, "expected at most " + format_number(hi) + " " + unit + ", got " +
+                                format_number(*v));
+        }
+        return v;
+      };
+      lc.friction = opt("friction", Range::non_negative, 10, "Coulomb coefficient");
+      lc.rolling_friction = opt("rolling_friction", Range::non_negative, 1, "m");
+      lc.restitution = opt("restitution", Range::non_negative, 1, "0..1");
+      lc.stiffness = opt("stiffness", Range::positive, 1e12, "N/m");
+      lc.damping = opt("damping", Range::non_negative, 1e9, "N s/m");
+      if (lc.damping && !lc.stiffness) c.fail_key("damping", "needs stiffness beside it");
+      c.finish();
+      p.contact[link] = lc;
+    }
+    contact.finish();
+  }
   read_section(top.map("motor"), "motor", p);
   read_section(top.map("firmware"), "firmware", p);
   p.firmware.battery_voltage = p.motor.battery_voltage;
@@ -347,8 +415,6 @@ RobotProfile load_profile(const std::filesystem::path& file) {
   read_section(models.map("angular"), "models.angular", p);
   models.finish();
   top.finish();
-  if (p.left_wheel_joint == p.right_wheel_joint)
-    throw std::runtime_error(name + ": right_wheel_joint: expected a joint other than the left's");
   validate(p.firmware, name);
   return p;
 }

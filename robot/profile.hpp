@@ -3,6 +3,8 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -51,10 +53,25 @@ struct FirmwareParams {
   double battery_voltage = 12.0;  // V reported until Firmware::set_battery (loader: motor's)
 };
 
+// A link's contact material (profile `contact: {LINK: {...}}`), over the URDF's <gazebo> values.
+struct LinkContact {
+  std::optional<double> friction;          // Coulomb coefficient, times the floor's
+  std::optional<double> rolling_friction;  // m
+  std::optional<double> restitution;       // 0..1
+  std::optional<double> stiffness;         // N/m
+  std::optional<double> damping;           // N s/m (with stiffness)
+};
+
 struct RobotProfile {
   std::filesystem::path file;  // where it was loaded from
   std::filesystem::path urdf;  // resolved against the profile's folder
+  // The first drive joint of each side (left_wheel_joint, or left_wheel_joints' first).
   std::string left_wheel_joint, right_wheel_joint;
+  // Every drive joint of each side, driven together (skid steer: `left_wheel_joints: [a, b]`).
+  std::vector<std::string> left_wheel_joints, right_wheel_joints;
+  std::map<std::string, LinkContact> contact;  // optional `contact:` by link name
+  // Optional `package_path:` folders for package:// meshes, resolved against the profile's folder.
+  std::vector<std::filesystem::path> package_path;
   MotorParams motor;
   FirmwareParams firmware;
   // The robot's reduced-order models, as the controllers read them (identified defaults).

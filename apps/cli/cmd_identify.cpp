@@ -14,6 +14,7 @@
 #include "core/data_path.hpp"
 #include "core/folder_lock.hpp"
 #include "experiment/identify.hpp"
+#include "experiment/scenario.hpp"
 #include "robot/profile.hpp"
 #include "session/backends.hpp"
 
@@ -22,7 +23,9 @@ namespace tracklab::cli {
 namespace {
 
 struct IdentifyArgs {
-  std::string profile;  // default_profile_path()
+  std::string profile;           // default_profile_path()
+  std::string config;            // a scenario: its robot.* keys (and world.floor_friction)
+  std::vector<std::string> set;  // scenario overrides, after --profile
   std::string out;
   // The paper reads its models off the reaction curve: the two-point method is that reading.
   // Least squares fits an exponential to what is really a rate-limited ramp (the firmware's
@@ -30,6 +33,8 @@ struct IdentifyArgs {
   std::string method = "two-point";
   IdentifyOptions options;
   double floor_friction = 0.9;  // Coulomb, wheel-floor: physics/world.hpp's default floor
+  bool floor_friction_given = false;
+  bool v_step_given = false, w_step_given = false;
 };
 
 // FILE.yaml -> FILE-steps.csv beside it (FILE.csv could be mistaken for the models).
@@ -47,9 +52,30 @@ void print_row(const char* channel, const StepRecord& r, const FopdtModel& other
 }
 
 void run(const IdentifyArgs& a) {
-  RobotProfile profile = load_profile(a.profile.empty() ? default_profile_path() : std::filesystem::path(a.profile));
+  // With --config or --set, the robot is the scenario's (robot.urdf, robot.profile, robot.<section>
+  // .<key>, as run takes it), --profile being robot.profile before the --set ones.
+  const bool scenario = !a.config.empty() || !a.set.empty();
+  double floor_friction = a.floor_friction;
+  RobotProfile profile;
+  if (scenario) {
+    std::vector<std::string> set;
+    if (!a.profile.empty()) set.push_back("robot.profile=" + a.profile);
+    set.insert(set.end(), a.set.begin(), a.set.end());
+    const Scenario s = load_scenario(a.config, set);
+    profile = load_robot_profile(s);
+    if (!a.floor_friction_given) floor_friction = s.world.floor_friction;
+  } else {
+    profile =
+        load_profile(a.profile.empty() ? default_profile_path() : std::filesystem::path(a.profile));
+  }
   IdentifyOptions options = a.options;
   options.period = profile.firmware.report_period;  // one control cycle per motor report
+  // The paper's steps (0.3 m/s, 0.5 rad/s) are beyond a small robot's settable maxima: without
+  // --v-step / --w-step, such a robot is stepped at half of them.
+  if (!a.v_step_given && options.v_step > profile.firmware.trans_vel_max)
+    options.v_step = 0.5 * profile.firmware.trans_vel_max;
+  if (!a.w_step_given && options.w_step > profile.firmware.rot_vel_max)
+    options.w_step = 0.5 * profile.firmware.rot_vel_max;
   if (a.method == "least-squares") {
     options.method = FitMethod::least_squares;
   } else if (a.method == "two-point") {
@@ -57,7 +83,7 @@ void run(const IdentifyArgs& a) {
   } else {
     throw std::runtime_error("--method: expected least-squares or two-point, got " + a.method);
   }
-  if (!std::isfinite(a.floor_friction) || !(a.floor_friction > 0))
+  if (!std::isfinite(floor_friction) || !(floor_friction > 0))
     throw std::runtime_error("--floor-friction: expected a positive number");
   // The output files are opened (as temporaries) before the experiment, so a bad --out fails
   // at once and a failure later leaves neither file behind.
@@ -73,7 +99,7 @@ void run(const IdentifyArgs& a) {
     yaml = std::make_unique<AtomicFile>(out);
     steps = std::make_unique<AtomicFile>(csv);
   }
-  const std::unique_ptr<Backend> backend = session::make_sim_backend(profile, a.floor_friction);
+  const std::unique_ptr<Backend> backend = session::make_sim_backend(profile, floor_friction);
   IdentifyResult result = identify(*backend, options);
   backend->stop();
 
@@ -106,16 +132,25 @@ void add_identify_command(CLI::App& app) {
   cmd->add_option("--profile", args->profile, "Robot profile YAML")->capture_default_str();
   cmd->add_option("--out", args->out,
                   "Write the models to FILE.yaml and the raw steps to FILE-steps.csv");
-  cmd->add_option("--v-step", args->options.v_step, "Linear speed step, m/s")
-      ->capture_default_str();
-  cmd->add_option("--w-step", args->options.w_step, "Angular speed step, rad/s")
-      ->capture_default_str();
+  cmd->add_option("--v-step", args->options.v_step,
+                  "Linear speed step, m/s (half firmware.trans_vel_max if that is lower)")
+      ->capture_default_str()
+      ->each([args](const std::string&) { args->v_step_given = true; });
+  cmd->add_option("--w-step", args->options.w_step,
+                  "Angular speed step, rad/s (half firmware.rot_vel_max if that is lower)")
+      ->capture_default_str()
+      ->each([args](const std::string&) { args->w_step_given = true; });
   cmd->add_option("--settle", args->options.settle, "Rest before each step, s")
       ->capture_default_str();
   cmd->add_option("--record", args->options.record, "Recorded time after each step, s")
       ->capture_default_str();
   cmd->add_option("--floor-friction", args->floor_friction, "Floor Coulomb friction coefficient")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->each([args](const std::string&) { args->floor_friction_given = true; });
+  cmd->add_option("--config", args->config,
+                  "Scenario YAML whose robot (robot.urdf, robot.profile, overrides) to identify")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--set", args->set, "Override a scenario key: a.b=value (repeatable)");
   cmd->add_option("--method", args->method,
                   "two-point (the reaction-curve reading, default) or least-squares")
       ->capture_default_str();

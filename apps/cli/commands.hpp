@@ -14,5 +14,6 @@ void add_reproduce_command(CLI::App& app);    // cmd_reproduce.cpp: the paper's 
 void add_controllers_command(CLI::App& app);  // cmd_controllers.cpp: list plugins and parameters
 void add_plot_command(CLI::App& app);         // cmd_plot.cpp: redraw a run's figures
 void add_serve_command(CLI::App& app);        // cmd_serve.cpp: the simulator as an ARCOS server
+void add_robot_command(CLI::App& app);        // cmd_robot.cpp: a robot from its URDF (init, check)
 
 }  // namespace tracklab::cli

@@ -1,6 +1,8 @@
 // tracklab: simulate, compare, record and drive trajectory-tracking controllers.
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -13,6 +15,16 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version",
                        std::string("tracklab ") + tracklab::session::tracklab_version());
+  // Where package:// meshes are found, for every command: put in front of ROS_PACKAGE_PATH,
+  // which the URDF loader reads (as ROS tools do). Accepted after the subcommand too.
+  app.fallthrough();
+  app.add_option("--package-path",
+                 "Folders holding the URDFs' packages (package:// URIs), DIR[:DIR]")
+      ->each([](const std::string& dirs) {
+        const char* old = std::getenv("ROS_PACKAGE_PATH");
+        const std::string value = old && *old ? dirs + ":" + old : dirs;
+        setenv("ROS_PACKAGE_PATH", value.c_str(), 1);
+      });
 #define TRACKLAB_COMMAND(name) tracklab::cli::add_##name##_command(app);
 #include "command_list.inc"
 #undef TRACKLAB_COMMAND

@@ -1,6 +1,8 @@
 tracklab_add_gtests(LIBS tracklab_physics
   TESTS physics_drive_test physics_identify_test physics_motor_test physics_urdf_test
         physics_variation_test physics_urdf_tree_test)
+# Issue 12: robots from published-style URDFs (meshes, gazebo materials, skid steer, stance).
+tracklab_add_gtests(LIBS tracklab_physics TESTS physics_byo_robot_test)
 # physics_identify_test runs the identification experiment on the Bullet robot.
 target_link_libraries(physics_identify_test PRIVATE tracklab_experiment)
 # The URDF loader's fuzz target, built and run the way tests/hardware's ARCOS receiver target is:
@@ -9,8 +11,10 @@ target_link_libraries(physics_identify_test PRIVATE tracklab_experiment)
 find_program(TRACKLAB_CLANGXX NAMES clang++ clang++-14)
 if(TRACKLAB_CLANGXX)
   set(urdf_fuzz_bin ${CMAKE_BINARY_DIR}/urdf_fuzz)
+  pkg_check_modules(urdf_fuzz_extra REQUIRED assimp tinyxml)  # meshes, <gazebo> blocks
   set(urdf_fuzz_sources ${CMAKE_CURRENT_SOURCE_DIR}/urdf_fuzz.cpp
       ${CMAKE_SOURCE_DIR}/physics/urdf_loader.cpp ${CMAKE_SOURCE_DIR}/physics/world.cpp
+      ${CMAKE_SOURCE_DIR}/physics/mesh.cpp
       ${CMAKE_SOURCE_DIR}/core/format.cpp)
   # The libraries' headers as system headers: their own warnings are not ours to fix.
   get_target_property(urdf_fuzz_eigen Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
@@ -19,9 +23,10 @@ if(TRACKLAB_CLANGXX)
     COMMAND ${TRACKLAB_CLANGXX} -std=c++20 -g -O1 -Wall -Wextra -fsanitize=fuzzer,address,undefined
             -fno-sanitize-recover=undefined -I${CMAKE_SOURCE_DIR} -isystem${urdf_fuzz_eigen}
             ${BULLET_CFLAGS_OTHER} ${urdf_fuzz_bullet} ${URDFDOM_CFLAGS} ${urdf_fuzz_sources} -o ${urdf_fuzz_bin}
-            ${BULLET_LDFLAGS} ${URDFDOM_LDFLAGS}
+            ${BULLET_LDFLAGS} ${URDFDOM_LDFLAGS} ${urdf_fuzz_extra_LDFLAGS}
     DEPENDS ${urdf_fuzz_sources} ${CMAKE_SOURCE_DIR}/physics/urdf_loader.hpp
             ${CMAKE_SOURCE_DIR}/physics/world.hpp ${CMAKE_SOURCE_DIR}/core/format.hpp
+            ${CMAKE_SOURCE_DIR}/physics/mesh.hpp
     COMMENT "Building the URDF loader fuzz target with clang++ (libFuzzer)")
   add_custom_target(urdf_fuzz ALL DEPENDS ${urdf_fuzz_bin})
   # Runs on a scratch copy so the committed corpus is only ever the seeds.

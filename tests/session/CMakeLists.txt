@@ -20,3 +20,6 @@ tracklab_add_gtests(LIBS tracklab_session TESTS session_report_test)
 # --backend model through make_backend, the scenario's model.* keys and a run's determinism.
 tracklab_add_gtests(LIBS tracklab_session TESTS session_model_backend_test)
 add_dependencies(session_model_backend_test tracklab_controllers)
+# Issue 12: the second robot (robots/burger) in closed loop and identified.
+tracklab_add_gtests(LIBS tracklab_session tracklab_physics TESTS session_burger_test)
+add_dependencies(session_burger_test tracklab_controllers)
