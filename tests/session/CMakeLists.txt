@@ -23,3 +23,6 @@ add_dependencies(session_model_backend_test tracklab_controllers)
 # Issue 14: obstacles in a scenario's world, a run into a wall (contact column, collisions).
 tracklab_add_gtests(LIBS tracklab_session tracklab_physics TESTS session_obstacles_test)
 add_dependencies(session_obstacles_test tracklab_controllers)
+# Issue 12: the second robot (robots/burger) in closed loop and identified.
+tracklab_add_gtests(LIBS tracklab_session tracklab_physics TESTS session_burger_test)
+add_dependencies(session_burger_test tracklab_controllers)
