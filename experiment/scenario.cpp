@@ -49,11 +49,11 @@ constexpr auto kLeaves = std::to_array<std::string_view>({"robot.urdf",
                                                           "model.step"});
 constexpr auto kSections = std::to_array<std::string_view>(
     {"robot", "robot.payload", "robot.motor", "robot.firmware", "robot.models",
-     "robot.models.linear", "robot.models.angular", "world", "trajectory", "controller",
-     "initial_offset", "model"});
+     "robot.models.linear", "robot.models.angular", "robot.physics", "world", "trajectory",
+     "controller", "initial_offset", "model"});
 // The profile's sections a robot.<section>.<key> override may name.
-constexpr auto kProfileSections =
-    std::to_array<std::string_view>({"robot.motor.", "robot.firmware.", "robot.models."});
+constexpr auto kProfileSections = std::to_array<std::string_view>(
+    {"robot.motor.", "robot.firmware.", "robot.models.", "robot.physics."});
 
 // One scalar of the scenario, flattened to its dotted key path.
 struct Entry {
@@ -430,11 +430,11 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
         if (k.starts_with(std::string(leaf) + "."))
           fail(e.origin, std::string(leaf), "expected a value, got a map");
       if (k.starts_with("robot."))
-        fail(e,
-             "unknown key" + nearest(k, robot_keys()) +
-                 " (robot keys: robot.urdf, robot.profile, robot.mass_scale, "
-                 "robot.inertia_scale, robot.wheel_radius_scale, robot.payload.{mass,x,y,z}, "
-                 "robot.motor.<key>, robot.firmware.<key>, robot.models.{linear,angular}.<key>)");
+        fail(e, "unknown key" + nearest(k, robot_keys()) +
+                    " (robot keys: robot.urdf, robot.profile, robot.mass_scale, "
+                    "robot.inertia_scale, robot.wheel_radius_scale, robot.payload.{mass,x,y,z}, "
+                    "robot.motor.<key>, robot.firmware.<key>, robot.models.{linear,angular}.<key>, "
+                    "robot.physics.<key>)");
       std::string known;
       for (std::string_view leaf : kLeaves) known += std::string(known.empty() ? "" : ", ") += leaf;
       fail(e, "unknown key (expected one of " + known +

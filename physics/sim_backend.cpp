@@ -8,7 +8,7 @@
 namespace tracklab {
 
 SimBackend::SimBackend(const RobotProfile& profile, const SimOptions& options)
-    : world_(std::make_unique<World>(options.world)),
+    : world_(std::make_unique<World>(world_params(profile.physics, options.world))),
       robot_(std::make_unique<SimRobot>(*world_, profile, options.robot)) {}
 
 SimBackend::SimBackend(const std::filesystem::path& profile_file, const SimOptions& options)

@@ -14,7 +14,9 @@
 namespace tracklab {
 
 struct SimOptions {
-  WorldParams world;      // physics step, gravity, floor friction
+  // Gravity and floor friction; the physics step and solver settings are the profile's
+  // (physics: section), so set those in the profile (or robot.physics.* overrides).
+  WorldParams world;
   SimRobotOptions robot;  // start pose, tyre and caster friction
 };
 

@@ -1,5 +1,6 @@
 #include "physics/sim_robot.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -24,7 +25,73 @@ std::vector<Eigen::Isometry3d> rest_frames(const UrdfModel& m) {
   return t;
 }
 
+// Links that roll: a cylinder collision about its movable (non-prismatic) parent joint's axis and
+// centred on it, in the link's own frame. The drive wheels and the caster wheel of a Pioneer.
+std::vector<int> rolling_links(const UrdfModel& m) {
+  std::vector<int> out;
+  for (size_t l = 1; l < m.links.size(); ++l) {
+    const UrdfJoint& j = m.joints[m.links[l].parent_joint];
+    if (j.type == UrdfJoint::Type::Fixed || j.type == UrdfJoint::Type::Prismatic) continue;
+    for (const UrdfCollision& c : m.links[l].collisions) {
+      const Eigen::Vector3d axis = c.origin.linear().col(2);
+      const Eigen::Vector3d centre = c.origin.translation();
+      if (c.geometry.type == Geometry::Type::Cylinder && std::abs(axis.dot(j.axis)) > 1 - 1e-9 &&
+          (centre - centre.dot(j.axis) * j.axis).norm() < 1e-6) {
+        out.push_back(static_cast<int>(l));
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+// physics.wheel_contact: sphere: every rolling cylinder becomes a sphere of its radius. On a flat
+// floor it touches at the same point (the tyres are round in section already), with a cheaper
+// collision test.
+void spheres_for_wheels(UrdfModel& m) {
+  for (int l : rolling_links(m))
+    for (UrdfCollision& c : m.links[l].collisions)
+      if (c.geometry.type == Geometry::Type::Cylinder)
+        c.geometry = {Geometry::Type::Sphere, Eigen::Vector3d::Constant(c.geometry.size.x()), ""};
+}
+
+// What joint `j` moves, at rest: the moment of inertia about its axis (kg m^2), or for a prismatic
+// joint the mass (kg).
+double inertia_about(const UrdfModel& m, const std::vector<Eigen::Isometry3d>& rest, int j) {
+  const UrdfJoint& joint = m.joints[j];
+  const Eigen::Vector3d a = rest[joint.child].linear() * joint.axis;
+  const Eigen::Vector3d p = rest[joint.child].translation();
+  double sum = 0;
+  for (size_t l = 1; l < m.links.size(); ++l) {
+    int k = static_cast<int>(l);
+    while (k > 0 && k != joint.child) k = m.joints[m.links[k].parent_joint].parent;
+    if (k != joint.child) continue;
+    const UrdfLink& link = m.links[l];
+    if (joint.type == UrdfJoint::Type::Prismatic) {
+      sum += link.mass;
+      continue;
+    }
+    const Eigen::Isometry3d f = rest[l] * link.inertial_origin;
+    const Eigen::Vector3d r = f.translation() - p;
+    const Eigen::Vector3d perp = r - r.dot(a) * a;
+    sum += a.dot(f.linear() * link.inertia * f.linear().transpose() * a) +
+           link.mass * perp.squaredNorm();
+  }
+  return sum;
+}
+
 }  // namespace
+
+WorldParams world_params(const PhysicsParams& physics, const WorldParams& base) {
+  WorldParams w = base;
+  w.dt = 1.0 / physics.rate;
+  w.solver_iterations = static_cast<int>(physics.solver_iterations);
+  w.solver_residual = physics.solver_residual;
+  w.friction = physics.friction == "box"      ? WorldParams::Friction::box
+               : physics.friction == "single" ? WorldParams::Friction::single
+                                              : WorldParams::Friction::cone;
+  return w;
+}
 
 SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOptions& options)
     : world_(world), profile_(profile), firmware_(profile.firmware), motor_(profile.motor) {
@@ -98,6 +165,22 @@ SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOpti
   mb.friction = options.tyre_friction;
   mb.rolling_friction = options.rolling_friction;
   mb.joint_friction = options.joint_friction;
+  if (profile.physics.wheel_contact == "sphere") spheres_for_wheels(model);
+  if (profile.physics.caster_friction == "torque") {
+    // Each non-drive joint's Coulomb friction as a torque saturating from a viscous slope of
+    // half the joint's inertia per step: explicit, so the slope must stay under 2 I / dt.
+    for (size_t j = 0; j < model.joints.size(); ++j) {
+      const UrdfJoint& joint = model.joints[j];
+      if (joint.type == UrdfJoint::Type::Fixed || joint.name == names[0] || joint.name == names[1])
+        continue;
+      const auto it = options.joint_friction.find(joint.name);
+      const double f = it != options.joint_friction.end() ? it->second : joint.friction;
+      if (!(f > 0)) continue;
+      const double inertia = inertia_about(model, rest, static_cast<int>(j));
+      joint_friction_.push_back({static_cast<int>(j), f, 0.5 * inertia / world.dt()});
+      mb.joint_friction[joint.name] = 0;  // no joint-motor row
+    }
+  }
   // Rotor inertia reflected through the gearbox, added to each wheel about its axis (Bullet's
   // multibody has no joint armature; the result is the same for the wheel's spin).
   for (const auto& n : names) mb.joint_armature[n] = motor_.reflected_inertia();
@@ -105,16 +188,31 @@ SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOpti
 
   const double servo_period = firmware_.servo_period();
   servo_every_ = std::llround(servo_period / world.dt());
-  if (servo_every_ < 1 ||
-      std::abs(static_cast<double>(servo_every_) * world.dt() - servo_period) > 1e-9 * servo_period)
+  const bool whole = servo_every_ >= 1 && std::abs(static_cast<double>(servo_every_) * world.dt() -
+                                                   servo_period) <= 1e-9 * servo_period;
+  if (!whole && world.dt() > servo_period * (1 + 1e-9))
     fail(profile, "firmware.servo_rate " + std::to_string(profile.firmware.servo_rate) +
-                      " Hz: the servo period must be a whole number of physics steps of " +
+                      " Hz: the servo period must be at least one physics step of " +
                       std::to_string(world.dt()) + " s");
 
   pre_hook_ = world_.add_pre_step([this](std::int64_t) { apply_torques(); });
-  post_hook_ = world_.add_post_step([this](std::int64_t step) {
-    if (step % servo_every_ == 0) servo(static_cast<double>(step) * world_.dt());
-  });
+  if (whole) {
+    post_hook_ = world_.add_post_step([this](std::int64_t step) {
+      if (step % servo_every_ == 0) servo(static_cast<double>(step) * world_.dt());
+    });
+  } else {
+    // A physics step that does not divide the servo period (333 or 500 Hz against 200 Hz): each
+    // servo tick runs after the first step that ends at or after it, on the tick's own time (the
+    // firmware's clock), with the encoders of that step: up to one step of sampling delay.
+    post_hook_ = world_.add_post_step([this, servo_period](std::int64_t step) {
+      const auto due = static_cast<std::int64_t>(
+          std::floor(static_cast<double>(step) * world_.dt() / servo_period + 1e-9));
+      if (due > servo_ticks_) {
+        servo_ticks_ = due;
+        servo(static_cast<double>(due) * servo_period);
+      }
+    });
+  }
 }
 
 SimRobot::~SimRobot() {
@@ -122,7 +220,15 @@ SimRobot::~SimRobot() {
   world_.remove_hook(post_hook_);
 }
 
+void SimRobot::apply_joint_friction() {
+  for (const JointFriction& j : joint_friction_) {
+    const double w = body_->joint_velocity(j.joint);
+    body_->add_joint_torque(j.joint, -std::clamp(j.viscous * w, -j.friction, j.friction));
+  }
+}
+
 void SimRobot::apply_torques() {
+  apply_joint_friction();
   const double duty[2] = {duty_.left, duty_.right};
   for (int i = 0; i < 2; ++i) {
     const double speed = sign_[i] * body_->joint_velocity(joint_[i]);

@@ -6,16 +6,20 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "core/types.hpp"
 #include "physics/urdf_loader.hpp"
+#include "physics/world.hpp"
 #include "robot/firmware.hpp"
 #include "robot/motor.hpp"
 #include "robot/profile.hpp"
 
 namespace tracklab {
 
-class World;
+// The World a robot of this profile runs in: `base` (floor, gravity) with the profile's physics
+// step and solver settings.
+WorldParams world_params(const PhysicsParams& physics, const WorldParams& base);
 
 struct SimRobotOptions {
   Pose2 start;                    // where the axle centre starts on the floor
@@ -31,8 +35,9 @@ struct SimRobotOptions {
 class SimRobot {
  public:
   // Loads profile.urdf and applies options.body; throws naming the joint if a wheel joint is
-  // missing, not continuous, not lateral, or on the wrong side; throws if the servo rate does not
-  // divide the physics rate.
+  // missing, not continuous, not lateral, or on the wrong side; throws if the servo period is
+  // shorter than a physics step. A step that does not divide the servo period delays each servo
+  // tick to the end of the step it falls in.
   SimRobot(World& world, const RobotProfile& profile, const SimRobotOptions& options = {});
   ~SimRobot();
   SimRobot(const SimRobot&) = delete;
@@ -58,6 +63,9 @@ class SimRobot {
  private:
   void apply_torques();     // every physics step: motors from the held duty and wheel speeds
   void servo(double time);  // every servo period: encoders -> firmware -> duties
+  // physics.caster_friction: torque: Coulomb friction of the non-drive joints as a torque each
+  // step instead of a joint-motor row in the solver.
+  void apply_joint_friction();
 
   World& world_;
   RobotProfile profile_;
@@ -68,8 +76,15 @@ class SimRobot {
   double sign_[2] = {1, 1};  // +1 where the joint's positive rotation drives forward
   double radius_[2] = {0, 0};
   std::int64_t servo_every_ = 1;  // physics steps per servo period
+  std::int64_t servo_ticks_ = 0;  // servo ticks run, when the step does not divide the period
   WheelDuty duty_;
   Motor::Output out_[2];
+  struct JointFriction {
+    int joint;        // URDF joint index
+    double friction;  // N m, Coulomb
+    double viscous;   // N m s/rad, the slope it saturates from (stable at the physics step)
+  };
+  std::vector<JointFriction> joint_friction_;
   int pre_hook_ = -1, post_hook_ = -1;
 };
 

@@ -37,6 +37,15 @@ struct World::Bullet {
 
 namespace {
 
+// Issue 15's levers on top of the settings above; the defaults leave Bullet's own.
+void apply_solver_choices(const WorldParams& params, btContactSolverInfo& info) {
+  info.m_leastSquaresResidualThreshold = params.solver_residual;
+  if (params.friction == WorldParams::Friction::box)
+    info.m_solverMode |= SOLVER_DISABLE_IMPLICIT_CONE_FRICTION;
+  if (params.friction == WorldParams::Friction::single)
+    info.m_solverMode &= ~SOLVER_USE_2_FRICTION_DIRECTIONS;
+}
+
 void require_finite(double v, const char* what) {
   if (!std::isfinite(v)) throw std::runtime_error(std::string("world: ") + what + " is not finite");
 }
@@ -56,6 +65,8 @@ World::World(const WorldParams& params) : params_(params) {
     throw std::runtime_error("world: floor friction coefficients must be >= 0");
   if (params.solver_iterations < 1)
     throw std::runtime_error("world: solver_iterations must be >= 1");
+  require_finite(params.solver_residual, "solver_residual");
+  if (params.solver_residual < 0) throw std::runtime_error("world: solver_residual must be >= 0");
 
   bt_ = std::make_unique<Bullet>();
   dynamics_ = &bt_->world;
@@ -66,6 +77,7 @@ World::World(const WorldParams& params) : params_(params) {
   // (zero slip velocity) would get an arbitrary one and could slide sideways.
   info.m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
   info.m_solverMode &= ~SOLVER_RANDMIZE_ORDER;  // determinism
+  apply_solver_choices(params, info);
 
   btCollisionObject& floor = bt_->floor;
   floor.setCollisionShape(&bt_->floor_shape);

@@ -213,6 +213,12 @@ const std::vector<NumberKey>& number_keys() {
                    "1, speed per commanded speed"),
       TRACKLAB_KEY("models.angular", angular.tau, "tau", Range::positive, 1e-6, 100, "s"),
       TRACKLAB_KEY("models.angular", angular.t0, "t0", Range::non_negative, 0, 100, "s"),
+      // Physics steps: 100 Hz (the World's 10 ms ceiling) to 100 kHz.
+      TRACKLAB_KEY("physics", physics.rate, "rate", Range::positive, 100, 1e5, "Hz"),
+      TRACKLAB_KEY("physics", physics.solver_iterations, "solver_iterations", Range::positive, 1,
+                   1000, "sweeps per step"),
+      TRACKLAB_KEY("physics", physics.solver_residual, "solver_residual", Range::non_negative, 0, 1,
+                   "squared impulse residual"),
   };
   return keys;
 }
@@ -237,7 +243,70 @@ void read_section(MapReader m, const std::string& section, RobotProfile& p) {
   m.finish();
 }
 
+// What is wrong with a physics section ("" if nothing), and the key it is about.
+std::string physics_problem(const PhysicsParams& ph, const FirmwareParams& fw, std::string& key) {
+  auto one_of = [&](const std::string& v, const char* k,
+                    std::initializer_list<const char*> ok) -> std::string {
+    std::string list;
+    for (const char* o : ok) {
+      if (v == o) return "";
+      list += (list.empty() ? "" : ", ") + std::string(o);
+    }
+    key = k;
+    return "expected one of " + list + ", got '" + v + "'";
+  };
+  if (!std::isfinite(ph.rate) || !(ph.rate >= 100))
+    return key = "rate", "expected a number >= 100 (Hz)";
+  if (!(ph.solver_iterations >= 1 && ph.solver_iterations <= 1000) ||
+      ph.solver_iterations != std::floor(ph.solver_iterations))
+    return key = "solver_iterations", "expected a whole number in [1, 1000]";
+  if (!(ph.solver_residual >= 0) || !std::isfinite(ph.solver_residual))
+    return key = "solver_residual", "expected a non-negative number";
+  for (const std::string& why :
+       {one_of(ph.wheel_contact, "wheel_contact", {"cylinder", "sphere"}),
+        one_of(ph.friction, "friction", {"cone", "box", "single"}),
+        one_of(ph.caster_friction, "caster_friction", {"motor", "torque"})})
+    if (!why.empty()) return why;
+  // At least one physics step per servo tick; a rate that is no whole multiple (333 or 500 Hz
+  // against 200 Hz) delays each tick to the end of its step (physics/sim_robot.hpp).
+  if (ph.rate < fw.servo_rate * (1 - 1e-9))
+    return key = "rate", "expected at least firmware.servo_rate (" + format_number(fw.servo_rate) +
+                             " Hz), got " + format_number(ph.rate) + " Hz";
+  // The motor report (and a host's control period of the same length) must be whole steps:
+  // 333 Hz makes 0.1 s 33.3 steps.
+  const double r = ph.rate * fw.report_period;
+  if (std::abs(r - std::round(r)) > 1e-9 * r)
+    return key = "rate", "expected a whole number of steps per firmware.report_period (" +
+                             format_number(fw.report_period) + " s), got " +
+                             format_number(ph.rate) + " Hz";
+  return "";
+}
+
+// The physics section: its numbers from the key table, then its three choices by name.
+void read_physics(MapReader m, RobotProfile& p) {
+  for (const NumberKey& k : number_keys())
+    if (std::string("physics") == k.section) {
+      const double v = m.number(k.key, k.range, k.unit);
+      if (const std::string why = plausibility(v, k); !why.empty()) m.fail_key(k.key, why);
+      k.ref(p) = v;
+    }
+  p.physics.wheel_contact = m.string("wheel_contact");
+  p.physics.friction = m.string("friction");
+  p.physics.caster_friction = m.string("caster_friction");
+  std::string key;
+  if (const std::string why = physics_problem(p.physics, p.firmware, key); !why.empty())
+    m.fail_key(key, why);
+  m.finish();
+}
+
 }  // namespace
+
+void validate(const PhysicsParams& physics, const FirmwareParams& firmware,
+              const std::string& where) {
+  std::string key;
+  if (const std::string why = physics_problem(physics, firmware, key); !why.empty())
+    throw std::runtime_error(where + ": physics." + key + ": " + why);
+}
 
 void validate(const FirmwareParams& p, const std::string& where) {
   auto bad = [&](const std::string& what) { throw std::runtime_error(where + ": " + what); };
@@ -346,10 +415,12 @@ RobotProfile load_profile(const std::filesystem::path& file) {
   read_section(models.map("linear"), "models.linear", p);
   read_section(models.map("angular"), "models.angular", p);
   models.finish();
+  MapReader physics = top.map("physics");
   top.finish();
   if (p.left_wheel_joint == p.right_wheel_joint)
     throw std::runtime_error(name + ": right_wheel_joint: expected a joint other than the left's");
   validate(p.firmware, name);
+  read_physics(physics, p);  // after the firmware: its rate is checked against the servo's
   return p;
 }
 

@@ -51,6 +51,17 @@ struct FirmwareParams {
   double battery_voltage = 12.0;  // V reported until Firmware::set_battery (loader: motor's)
 };
 
+// How the robot is simulated (issue 15): the physics step and the contact solver's settings,
+// chosen by bench_physics_accuracy so every physics test's figure stays inside its tolerance.
+struct PhysicsParams {
+  double rate = 1000;             // Hz, physics steps per second; at least servo_rate
+  double solver_iterations = 10;  // sequential-impulse sweeps per step, a whole number >= 1
+  double solver_residual = 0;     // stop sweeping below this squared residual (0: never early)
+  std::string wheel_contact = "cylinder";  // drive and caster wheels: cylinder | sphere
+  std::string friction = "cone";           // cone | box (two directions) | single (one direction)
+  std::string caster_friction = "motor";   // motor (a joint-motor row) | torque (explicit)
+};
+
 struct RobotProfile {
   std::filesystem::path file;  // where it was loaded from
   std::filesystem::path urdf;  // resolved against the profile's folder
@@ -61,17 +72,23 @@ struct RobotProfile {
   struct Fopdt {
     double k = 1, tau = 0, t0 = 0;  // 1, s, s
   } linear, angular;
+  PhysicsParams physics;  // the profile's physics: section
 };
 
 // Throws std::runtime_error "FILE:LINE:COL: KEY.PATH: what was expected" on any bad input
 // (unknown or missing key, wrong type, NaN/inf, out of range, missing file, malformed YAML).
 RobotProfile load_profile(const std::filesystem::path& file);
 
+// Checks the physics section's choices and that its rate is at least the servo rate;
+// throws "WHERE: physics.KEY: ...".
+void validate(const PhysicsParams& physics, const FirmwareParams& firmware,
+              const std::string& where);
+
 // Checks ranges and consistency of firmware parameters built in code; throws "WHERE: KEY: ...".
 void validate(const FirmwareParams& params, const std::string& where);
 
 // The dotted path of every numeric key a profile file holds, in file order: "motor.<key>",
-// "firmware.<key>", "models.linear.<key>", "models.angular.<key>".
+// "firmware.<key>", "models.linear.<key>", "models.angular.<key>", "physics.<key>".
 std::vector<std::string> profile_number_keys();
 
 // Sets one numeric key of a loaded profile with the range check load_profile applies to the file

@@ -68,7 +68,8 @@ class BulletRobot : public arcos::ServedRobot {
 // N robots in one Bullet world, 3 m apart along y so they never meet by accident.
 class BulletWorld : public arcos::ServedWorld {
  public:
-  BulletWorld(const RobotProfile& p, int n) : world_(std::make_unique<World>(WorldParams{})) {
+  BulletWorld(const RobotProfile& p, int n)
+      : world_(std::make_unique<World>(world_params(p.physics, {}))) {
     for (int i = 0; i < n; ++i)
       robots_.push_back(std::make_unique<BulletRobot>(*world_, p, Pose2{0, 3.0 * i, 0}));
   }

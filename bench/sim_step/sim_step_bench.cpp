@@ -1,7 +1,7 @@
-// Cost of one simulated second: SimBackend (1 kHz Bullet + motor model + firmware at its servo
-// rate) against a bare loop stepping the same multibody, loaded by the same loader with the same
-// options, under a trivial wheel-speed torque law. Printed at the end: the ratio (goal <= 1.2) and
-// each one's real-time factor (goal >= 100).
+// Cost of one simulated second: SimBackend (the profile's physics + motor model + firmware at its
+// servo rate) against a bare loop stepping the same multibody, loaded by the same loader with the
+// same options, under a trivial wheel-speed torque law. Printed at the end: the ratio (goal <= 1.2)
+// and each one's real-time factor (goal >= 150).
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -44,8 +44,12 @@ void bare_bullet(benchmark::State& state) {
   benchmark::DoNotOptimize(robot.base_pose());
 }
 
-void sim_backend(benchmark::State& state) {
-  SimBackend sim(kProfile);
+// `old`: the physics settings before issue 15 (1 kHz, 10 cone sweeps, caster friction as joint
+// motors), to compare with the profile's in the same run.
+void sim_backend_with(benchmark::State& state, bool old) {
+  RobotProfile profile = load_profile(kProfile);
+  if (old) profile.physics = PhysicsParams{};
+  SimBackend sim(profile);
   auto second = [&] {
     for (int k = 0; k < 10; ++k) {
       sim.write({0.3, 0});
@@ -58,19 +62,34 @@ void sim_backend(benchmark::State& state) {
   for (auto _ : state) second();
 }
 
+void sim_backend(benchmark::State& state) {
+  sim_backend_with(state, false);
+}
 
-// The real-time factors and the ratio, from the same run.
+void sim_backend_old(benchmark::State& state) {
+  sim_backend_with(state, true);
+}
+
+// The real-time factors and the ratio, from the same run. The overhead ratio compares like with
+// like: the bare loop steps Bullet at 1 kHz with the URDF's caster joint motors, as SimBackend
+// did before issue 15 (sim_backend_old); sim_backend is the profile's physics.
 void summary(const tracklab::bench::Timings& s) {
   const auto base = s.find("sim_second/bare_bullet");
   const auto sim = s.find("sim_second/sim_backend");
-  if (base == s.end() || sim == s.end()) return;
-  std::printf("\none simulated second (1000 physics steps), CPU time in this run:\n");
-  std::printf("  bare Bullet loop  %8.3f ms  real-time factor %6.0f\n", 1e3 * base->second,
-              1.0 / base->second);
-  std::printf("  SimBackend        %8.3f ms  real-time factor %6.0f  (goal >= 100: %s)\n",
-              1e3 * sim->second, 1.0 / sim->second, 1.0 / sim->second >= 100 ? "met" : "missed");
-  std::printf("  ratio SimBackend / bare = %.3f  (goal <= 1.2: %s)\n", sim->second / base->second,
-              sim->second / base->second <= 1.2 ? "met" : "missed");
+  const auto old = s.find("sim_second/sim_backend_old");
+  if (base == s.end() || sim == s.end() || old == s.end()) return;
+  std::printf("\none simulated second, CPU time in this run:\n");
+  std::printf("  bare Bullet loop, 1 kHz          %8.3f ms  real-time factor %6.0f\n",
+              1e3 * base->second, 1.0 / base->second);
+  std::printf("  SimBackend, pre-issue-15 physics %8.3f ms  real-time factor %6.0f\n",
+              1e3 * old->second, 1.0 / old->second);
+  std::printf(
+      "  SimBackend, the profile's        %8.3f ms  real-time factor %6.0f  (goal >= 150: "
+      "%s); %.2fx faster than before\n",
+      1e3 * sim->second, 1.0 / sim->second, 1.0 / sim->second >= 150 ? "met" : "missed",
+      old->second / sim->second);
+  std::printf("  ratio SimBackend (pre-issue-15 physics) / bare = %.3f  (goal <= 1.2: %s)\n",
+              old->second / base->second, old->second / base->second <= 1.2 ? "met" : "missed");
 }
 
 }  // namespace
@@ -79,6 +98,8 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("sim_second/bare_bullet", bare_bullet)
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("sim_second/sim_backend", sim_backend)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("sim_second/sim_backend_old", sim_backend_old)
       ->Unit(benchmark::kMillisecond);
   return tracklab::bench::run_with_ratios(argc, argv, summary);
 }

@@ -63,3 +63,30 @@ firmware:
 models:
   linear: {k: 1.0, tau: 0.5, t0: 0.22}    # G_v = e^(-0.22 s)/(0.5 s + 1), 1, s, s (paper)
   angular: {k: 1.0, tau: 0.15, t0: 0.32}  # G_w = e^(-0.32 s)/(0.15 s + 1), 1, s, s (paper)
+
+# How the robot is simulated (physics/sim_robot.cpp; issue 15). Chosen by measurement with
+# bench_physics_accuracy (every figure the physics tests assert, next to its tolerance, and the
+# cost per simulated second): 400 Hz, caster friction as torques and box friction pass every one
+# of them (drift 0.01 mm over 10 m, turn rate 0.00 %, slip 0.68 / 0.00, FOPDT as at 1 kHz, the
+# lacr square's ISE within 9.2 % of a 1 ms / 50-sweep reference) at 2.7x less CPU than the old
+# 1 kHz / cone / joint-motor setup. Buy accuracy back with rate 1000, caster_friction motor,
+# friction cone, solver_iterations 20; robot.physics.* overrides set the numbers.
+physics:
+  rate: 400.0                 # Hz; two physics steps per 5 ms servo tick. 200 Hz passes every
+                              #   physics figure too (ISE 6.6 %, 1.4x cheaper) but breaks the
+                              #   lockstep server's row-for-row match with the direct run
+                              #   (tests/cli/cli_arcos_test.cpp), so not yet; 1000 divides too;
+                              #   500 and 333 do not (333 is refused: 0.1 s would be 33.3 steps;
+                              #   500 delays every other tick by 1 ms, which biases the wheel loop:
+                              #   106 mm of drift over 10 m)
+  solver_iterations: 10       # sweeps per step; 5 still passes at 400 Hz with box friction, and
+                              #   fails at 1 kHz with the cone (drift 22 mm)
+  solver_residual: 0.0        # stop sweeping early below this squared residual; 0: all sweeps
+                              #   (1e-8 saves ~3 % at 1 kHz: not worth the changed figures)
+  wheel_contact: cylinder     # cylinder | sphere: the same single point per round tyre on this
+                              #   floor; collision is ~3 % of the cost, so sphere saves nothing
+  friction: box               # box (two directions, solved apart) | cone (together) | single;
+                              #   box: drift 0.01 mm against the cone's 4.4 mm at 400 Hz; single
+                              #   lets a rolling tyre slide sideways (drift 56 m)
+  caster_friction: torque     # torque (explicit Coulomb torque) | motor (a joint-motor row per
+                              #   caster joint); torque: 15 % less CPU at 1 kHz, figures unchanged

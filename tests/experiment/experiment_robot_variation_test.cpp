@@ -180,7 +180,7 @@ TEST_F(RobotVariation, EveryProfileNumberIsAScenarioKey) {
   // servo_rate and report_period must stay a whole number apart.
   const std::vector<std::string> keys = profile_number_keys();
   ASSERT_EQ(keys.size(),
-            38u);  // motor 8, firmware 24, models 2 x 3 (robots/pioneer3dx/profile.yaml)
+            41u);  // motor 8, firmware 24, models 2 x 3, physics 3 (robots/pioneer3dx/profile.yaml)
   const std::map<std::string, std::string> partner = {
       {"firmware.max_duty", "firmware.stall_duty"},
       {"firmware.trans_vel_top", "firmware.trans_vel_max"},
@@ -188,7 +188,7 @@ TEST_F(RobotVariation, EveryProfileNumberIsAScenarioKey) {
   for (const std::string& key : keys) {
     if (key == "firmware.servo_rate" || key == "firmware.report_period") continue;
     std::string v;  // the first candidate its range takes
-    for (const char* candidate : {"0.5", "1", "2", "0.01", "1e-4", "1e-6"}) {
+    for (const char* candidate : {"0.5", "1", "2", "0.01", "1e-4", "1e-6", "1000"}) {
       RobotProfile probe;
       try {
         set_profile_number(probe, key, std::stod(candidate));

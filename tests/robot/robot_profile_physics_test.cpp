@@ -1,0 +1,100 @@
+// The robot profile's physics: section (issue 15): read into PhysicsParams, and every bad value
+// refused naming the file, the line, the key and what was expected.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "robot/profile.hpp"
+#include "tests/support/temp_dir.hpp"
+
+namespace fs = std::filesystem;
+using namespace tracklab;
+
+namespace {
+
+const fs::path kDefault = fs::path(TRACKLAB_SOURCE_DIR) / "robots/pioneer3dx/profile.yaml";
+
+class ProfilePhysics : public ::testing::Test {
+ protected:
+  // The shipped profile with its physics line starting `key:` replaced by `key: value`.
+  fs::path with(const std::string& key, const std::string& value) {
+    std::ifstream in(kDefault);
+    std::stringstream out;
+    bool in_physics = false, replaced = false;
+    for (std::string line; std::getline(in, line);) {
+      if (line.starts_with("physics:")) in_physics = true;
+      if (in_physics && line.starts_with("  " + key + ":")) {
+        line = "  " + key + ": " + value;
+        replaced = true;
+      }
+      out << line << '\n';
+    }
+    EXPECT_TRUE(replaced) << key;
+    const fs::path file = tmp_ / "profile.yaml";
+    std::ofstream(file) << out.str();
+    fs::copy_file(kDefault.parent_path() / "pioneer3dx.urdf", tmp_ / "pioneer3dx.urdf",
+                  fs::copy_options::overwrite_existing);
+    return file;
+  }
+  std::string error_of(const fs::path& file) {
+    try {
+      load_profile(file);
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    return "";
+  }
+  void expect_error(const std::string& key, const std::string& value,
+                    std::initializer_list<std::string> fragments) {
+    const fs::path file = with(key, value);
+    const std::string e = error_of(file);
+    EXPECT_NE(e.find(file.string()), std::string::npos) << e;
+    EXPECT_NE(e.find("physics." + key), std::string::npos) << e;
+    for (const std::string& f : fragments) EXPECT_NE(e.find(f), std::string::npos) << e;
+  }
+  test::TempDir tmp_{"tracklab_profile_physics"};
+};
+
+TEST_F(ProfilePhysics, ReadsTheChoices) {
+  const RobotProfile p = load_profile(with("wheel_contact", "sphere"));
+  EXPECT_EQ(p.physics.wheel_contact, "sphere");
+  const RobotProfile q = load_profile(with("rate", "1000"));
+  EXPECT_EQ(q.physics.rate, 1000);
+  const RobotProfile r = load_profile(with("caster_friction", "motor"));
+  EXPECT_EQ(r.physics.caster_friction, "motor");
+}
+
+TEST_F(ProfilePhysics, RefusesAnUnknownChoice) {
+  expect_error("wheel_contact", "torus", {"cylinder, sphere", "'torus'"});
+  expect_error("friction", "cones", {"cone, box, single"});
+  expect_error("caster_friction", "joint", {"motor, torque"});
+}
+
+TEST_F(ProfilePhysics, RefusesARateTheFirmwareCannotRunOn) {
+  // 100 Hz: slower than the 200 Hz servo, whose ticks would fall two to a step.
+  expect_error("rate", "100", {"at least firmware.servo_rate", "200 Hz"});
+  // 333 Hz: the 0.1 s report would be 33.3 steps.
+  expect_error("rate", "333", {"report_period", "0.1 s"});
+  expect_error("rate", "50", {"plausible range"});
+}
+
+TEST_F(ProfilePhysics, RefusesBadSolverSettings) {
+  expect_error("solver_iterations", "2.5", {"whole number"});
+  expect_error("solver_iterations", "0", {"positive"});
+  expect_error("solver_residual", "-1", {"non-negative"});
+}
+
+TEST_F(ProfilePhysics, OverridesAreChecked) {
+  RobotProfile p = load_profile(kDefault);
+  set_profile_number(p, "physics.rate", 1000);
+  EXPECT_EQ(p.physics.rate, 1000);
+  EXPECT_THROW(set_profile_number(p, "physics.rate", 1e9), std::invalid_argument);
+  p.physics.rate = 333;
+  EXPECT_THROW(validate(p.physics, p.firmware, "here"), std::runtime_error);
+}
+
+}  // namespace
