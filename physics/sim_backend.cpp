@@ -8,7 +8,7 @@
 namespace tracklab {
 
 SimBackend::SimBackend(const RobotProfile& profile, const SimOptions& options)
-    : world_(std::make_unique<World>(options.world)),
+    : world_(std::make_unique<World>(world_params(profile.physics, options.world))),
       field_(options.obstacles.empty()
                  ? nullptr
                  : std::make_unique<ObstacleField>(*world_, options.obstacles)),

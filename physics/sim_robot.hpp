@@ -10,13 +10,16 @@
 
 #include "core/types.hpp"
 #include "physics/urdf_loader.hpp"
+#include "physics/world.hpp"
 #include "robot/firmware.hpp"
 #include "robot/motor.hpp"
 #include "robot/profile.hpp"
 
 namespace tracklab {
 
-class World;
+// The World a robot of this profile runs in: `base` (floor, gravity) with the profile's physics
+// step and solver settings.
+WorldParams world_params(const PhysicsParams& physics, const WorldParams& base);
 
 struct SimRobotOptions {
   Pose2 start;                    // where the axle centre starts on the floor
@@ -33,9 +36,10 @@ class SimRobot {
  public:
   // Loads profile.urdf and applies options.body; throws naming the joint if a wheel joint is
   // missing, not continuous, not lateral, or on the wrong side, or if a wheel cannot touch the
-  // floor (another collision holds it up); throws if the servo rate does not divide the physics
-  // rate. Every joint of a side gets its own motor and the side's duty; the side's encoder reads
-  // their mean angle.
+  // floor (another collision holds it up); throws if the servo period is shorter than a physics
+  // step. A step that does not divide the servo period delays each servo tick to the end of the
+  // step it falls in. Every joint of a side gets its own motor and the side's duty; the side's
+  // encoder reads their mean angle.
   SimRobot(World& world, const RobotProfile& profile, const SimRobotOptions& options = {});
   ~SimRobot();
   SimRobot(const SimRobot&) = delete;
@@ -63,6 +67,9 @@ class SimRobot {
  private:
   void apply_torques();     // every physics step: motors from the held duty and wheel speeds
   void servo(double time);  // every servo period: encoders -> firmware -> duties
+  // physics.caster_friction: torque: Coulomb friction of the non-drive joints as a torque each
+  // step instead of a joint-motor row in the solver.
+  void apply_joint_friction();
 
   World& world_;
   RobotProfile profile_;
@@ -73,8 +80,15 @@ class SimRobot {
   std::vector<double> signs_[2];  // +1 where the joint's positive rotation drives forward
   double radius_[2] = {0, 0};
   std::int64_t servo_every_ = 1;  // physics steps per servo period
+  std::int64_t servo_ticks_ = 0;  // servo ticks run, when the step does not divide the period
   WheelDuty duty_;
   Motor::Output out_[2];
+  struct JointFriction {
+    int joint;        // URDF joint index
+    double friction;  // N m, Coulomb
+    double viscous;   // N m s/rad, the slope it saturates from (stable at the physics step)
+  };
+  std::vector<JointFriction> joint_friction_;
   int pre_hook_ = -1, post_hook_ = -1;
 };
 

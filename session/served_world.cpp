@@ -182,7 +182,7 @@ class BulletWorld : public arcos::ServedWorld {
       : world_(std::make_unique<World>([&] {
           WorldParams w;
           w.floor.friction = o.floor_friction;
-          return w;
+          return world_params(p.physics, w);
         }())) {
     if (!o.obstacles.empty()) field_ = std::make_unique<ObstacleField>(*world_, o.obstacles);
     for (int i = 0; i < n; ++i) {
