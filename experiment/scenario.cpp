@@ -405,9 +405,11 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
       const std::string rest = k.substr(std::string_view("world.obstacles.").size());
       const std::size_t dot = rest.find('.');
       const std::string index = rest.substr(0, dot);
+      // N as written by the list's numbering: no leading zeros (07 is not a second name of 7).
       if (dot == std::string::npos || index.empty() || index.size() > 4 ||
+          (index.size() > 1 && index[0] == '0') ||
           !std::all_of(index.begin(), index.end(), [](unsigned char c) { return std::isdigit(c); }))
-        fail(e, "expected world.obstacles.N.FIELD (N from 0)");
+        fail(e, "expected world.obstacles.N.FIELD (N from 0, no leading zeros)");
       const std::string field = rest.substr(dot + 1);
       constexpr auto kFields = std::to_array<std::string_view>(
           {"shape", "x", "y", "yaw", "length", "width", "radius", "height"});

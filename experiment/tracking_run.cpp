@@ -13,6 +13,23 @@ const char* log_csv_header() {
          "w_true,contact";
 }
 
+LogRow make_log_row(double t, const Pose2& start, const RobotReport& report,
+                    const std::optional<LogTruth>& truth) {
+  LogRow row;
+  row.t = t;
+  // Odometry is reported in the frame the robot started in; the reference and the truth live in
+  // the frame where the robot was placed at start.
+  const Pose2 odom = compose(start, report.odom);
+  row.x = odom.x, row.y = odom.y, row.theta = odom.theta;
+  row.v = report.twist.v, row.w = report.twist.w;
+  if (truth) {
+    row.x_true = truth->pose.x, row.y_true = truth->pose.y, row.theta_true = truth->pose.theta;
+    row.v_true = truth->twist.v, row.w_true = truth->twist.w;
+    row.contact = truth->contact ? 1 : 0;
+  }
+  return row;
+}
+
 std::string format_log_row(const LogRow& r) {
   const double f[] = {r.t,      r.x_ref,  r.y_ref,      r.x,      r.y,      r.theta,
                       r.v,      r.w,      r.v_ref,      r.w_ref,  r.v_cmd,  r.w_cmd,
@@ -84,23 +101,15 @@ std::optional<LogRow> TrackingRun::step() {
     const RobotReport report = backend_.read();
     const GroundTruth* truth = backend_.ground_truth();
 
-    LogRow row;
-    row.t = t;
-    // Odometry is reported in the frame the robot started in; the reference lives in the frame
-    // where the robot was placed at start_pose.
-    const Pose2 odom = compose(config_.start_pose, report.odom);
-    Pose2 seen = odom;
-    Twist2 seen_twist = report.twist;
-    if (truth) {
-      const Pose2 p = truth->pose();
-      const Twist2 tw = truth->twist();
-      row.x_true = p.x, row.y_true = p.y, row.theta_true = p.theta;
-      row.v_true = tw.v, row.w_true = tw.w;
-      row.contact = truth->in_contact() ? 1 : 0;
-      if (config_.pose_source == PoseSource::truth) seen = p, seen_twist = tw;
+    std::optional<LogTruth> known;
+    if (truth) known = LogTruth{truth->pose(), truth->twist(), truth->in_contact()};
+    LogRow row = make_log_row(t, config_.start_pose, report, known);
+    if (truth && config_.pose_source == PoseSource::truth) {
+      row.x = row.x_true, row.y = row.y_true, row.theta = row.theta_true;
+      row.v = row.v_true, row.w = row.w_true;
     }
-    row.x = seen.x, row.y = seen.y, row.theta = seen.theta;
-    row.v = seen_twist.v, row.w = seen_twist.w;
+    const Pose2 seen{row.x, row.y, row.theta};
+    const Twist2 seen_twist{row.v, row.w};
 
     tl_controller_input in{};
     in.n = n_;

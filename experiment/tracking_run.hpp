@@ -37,6 +37,18 @@ struct LogRow {
 const char* log_csv_header();
 std::string format_log_row(const LogRow& row);
 
+// Ground truth for a log row, where the backend simulates it.
+struct LogTruth {
+  Pose2 pose;            // axle centre in the world frame
+  Twist2 twist;          // body-frame v, w
+  bool contact = false;  // touched an obstacle during the period before the row
+};
+// The measured part of a row at time t (run and serve share it): the odometry composed with
+// start, the pose the robot was placed at, so x and x_true are in one frame; the truth if known.
+// x_ref, y_ref and the references and commands are left at 0 for the caller.
+LogRow make_log_row(double t, const Pose2& start, const RobotReport& report,
+                    const std::optional<LogTruth>& truth);
+
 enum class RunStatus { running, complete, interrupted, failed };
 // Its name as logs, tables and the Python module print it: "running", "complete", ...
 const char* status_name(RunStatus s);

@@ -151,6 +151,15 @@ void Firmware::set_accelerations(double trans_accel, double trans_decel, double 
 void Firmware::reset_odometry() {
   State& s = *state_;
   s.x = s.y = s.theta = 0;
+  s.last_report.odom = {};
+}
+
+void Firmware::emergency_stop() {
+  State& s = *state_;
+  s.v_sp = s.w_sp = 0;
+  s.v_target = s.w_target = 0;
+  s.v_queue.clear();
+  s.w_queue.clear();
 }
 
 void Firmware::set_battery(double volts) {

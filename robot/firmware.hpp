@@ -45,7 +45,12 @@ class Firmware {
   void set_max_speeds(double v_max, double w_max);  // SETV / SETRV, clamped to the tops
   void set_accelerations(double trans_accel, double trans_decel, double rot_accel,
                          double rot_decel);
-  void reset_odometry();           // SETO
+  // SETO: odometry to the origin, in the next reports and in the latest one already made (a host
+  // reading report() right after SETO sees (0, 0, 0), not the pose of up to a cycle ago).
+  void reset_odometry();
+  // ESTOP: set-points and targets to 0 at once, pending commands dropped, overriding the
+  // deceleration; the PID stays on and brakes the wheels to rest (unlike enable(false)).
+  void emergency_stop();
   void set_battery(double volts);  // pack voltage the firmware measures (starts at params')
 
   // One servo period ending at time t, given the wheels' encoder counts: the PWM duties to apply

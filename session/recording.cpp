@@ -181,6 +181,13 @@ Recording::Recording(const RecordingOptions& options, std::vector<PreparedRun*> 
   const double duration = std::llround(first.config.duration / T) * T;
   for (double t = 0; t <= duration + 1e-9; t += T / 4)
     m.scene.reference.points.push_back(first.reference->position(t));
+  // One scene holds every run's robot: their worlds must be the same, or the picture would show
+  // robots passing through walls that only the first run had.
+  for (std::size_t i = 1; i < m.sims.size(); ++i)
+    if (m.sims[i]->obstacles() != m.sims.front()->obstacles())
+      throw std::runtime_error("--video/--snapshot: the runs' worlds differ (scenario " +
+                               std::to_string(i + 1) +
+                               "'s obstacles are not the first's): one video shows one world");
   m.scene.world = obstacle_shapes(m.sims.front()->obstacles());  // drawn by every camera
   for (std::size_t i = 0; i < runs.size(); ++i) {
     render::Robot r;

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "core/angle.hpp"
 #include "core/atomic_file.hpp"
 #include "experiment/tracking_run.hpp"
 #include "physics/obstacles.hpp"
@@ -21,6 +22,14 @@
 namespace tracklab::session {
 
 namespace {
+
+// Bumper planes of the P3-DX in the robot frame (robots/pioneer3dx/pioneer3dx.urdf, from
+// shared/docs/pioneer3dx.md: front 210 mm, rear 301 mm from the rotation centre). Each bumper is
+// 28 mm deep in front of the chassis box (which ends at +182 / -273 mm): a contact counts when it
+// lies beyond the middle of that depth, 14 mm inside the face. That covers Bullet's penetration
+// and contact-point placement (a few mm) and never takes a point on the chassis' sides, which
+// ends 28 mm short of the face, for a bumper.
+constexpr double kFrontBumperFace = 0.210, kRearBumperFace = 0.301, kBumperMargin = 0.014;
 
 // The firmware's numbers as the ARCOS server wants them.
 arcos::RobotCaps caps_of(const FirmwareParams& f) {
@@ -45,7 +54,7 @@ arcos::RobotCaps caps_of(const FirmwareParams& f) {
 class BulletRobot : public arcos::ServedRobot {
  public:
   BulletRobot(World& world, const RobotProfile& p, const Pose2& start)
-      : world_(world), robot_(world, p, [&] {
+      : world_(world), start_(start), robot_(world, p, [&] {
           SimRobotOptions o;  // defaults: tyre friction 1, no rolling friction, the URDF's body
           o.start = start;
           return o;
@@ -54,29 +63,34 @@ class BulletRobot : public arcos::ServedRobot {
     arcos::RobotCaps c = caps_of(robot_.firmware().params());
     c.sonars = static_cast<int>(sonar_.discs.size());
     c.sonar_max_range = sonar_.max_range;
+    c.bumpers = true;
     return c;
   }
   double sonar_range(int disc) override {
     return tracklab::sonar_range(world_, robot_.true_pose(), sonar_, disc);
   }
   arcos::Bumps bumps() const override { return bumps_; }
-  // After each world step: which bumper segments the obstacles press (P3-DX: 5 front, 5 rear).
+  // After each world step: which bumper segments the obstacles press (P3-DX: 5 front, 5 rear),
+  // and whether the robot touches anything at all (the log's contact column).
   void sense() {
     bumps_ = {};
     const Pose2 p = robot_.true_pose();
     const double c = std::cos(p.theta), s = std::sin(p.theta);
-    for (const auto& w : obstacle_contacts(world_, robot_.body().multibody())) {
+    const auto contacts = obstacle_contacts(world_, robot_.body().multibody());
+    touched_ = touched_ || !contacts.empty();
+    for (const auto& w : contacts) {
       double dx = w.x() - p.x, dy = w.y() - p.y;
       double bx = c * dx + s * dy, by = -s * dx + c * dy;  // robot frame
-      // Five equal sectors per half, segment 0 on the robot's left: bearing from +90 deg
-      // clockwise for the front, from +90 deg counter-clockwise for the rear.
+      // Five equal sectors per bumper, front segment 0 on the robot's left: bearing from +90 deg
+      // clockwise. Rear segment i is opposite front segment i (ARIA), so from -90 deg clockwise:
+      // rear segment 0 is the rear right.
       double b = std::atan2(by, bx) * 180 / std::numbers::pi;
-      if (bx >= 0) {
+      if (bx >= kFrontBumperFace - kBumperMargin) {
         int i = std::clamp(static_cast<int>((90 - b) / 36), 0, 4);
         bumps_.front |= static_cast<std::uint8_t>(1u << i);
-      } else {
-        double from_left = b > 0 ? b - 90 : b + 270;  // 0 at +90 deg, 180 at -90 deg
-        int i = std::clamp(static_cast<int>(from_left / 36), 0, 4);
+      } else if (bx <= -(kRearBumperFace - kBumperMargin)) {
+        double from_right = b < 0 ? -90 - b : 270 - b;  // 0 at -90 deg, 180 at +90 deg
+        int i = std::clamp(static_cast<int>(from_right / 36), 0, 4);
         bumps_.rear |= static_cast<std::uint8_t>(1u << i);
       }
     }
@@ -93,8 +107,7 @@ class BulletRobot : public arcos::ServedRobot {
   }
   void reset_odometry() override { robot_.firmware().reset_odometry(); }
   void estop() override {
-    robot_.firmware().command(world_.time(), {0, 0});
-    robot_.firmware().enable(false);
+    robot_.firmware().emergency_stop();
     last_cmd_ = {};
   }
   void connected() override {
@@ -105,7 +118,8 @@ class BulletRobot : public arcos::ServedRobot {
       log_->write("\n");
       t0_ = world_.time();
       next_row_ = 0;
-      log_step();  // the row at t = 0, the connection
+      touched_ = false;  // contacts before the connection are not the first row's
+      log_step();        // the row at t = 0, the connection
     }
   }
   void log_to(const std::filesystem::path& file) { log_path_ = file; }
@@ -120,7 +134,8 @@ class BulletRobot : public arcos::ServedRobot {
         Eigen::Translation3d(p.x, p.y, 0) * Eigen::AngleAxisd(p.theta, Eigen::Vector3d::UnitZ());
     r.truth_trail.points.emplace_back(p.x, p.y);
     RobotReport rep = report();
-    r.odometry_trail.points.emplace_back(rep.odom.x, rep.odom.y);  // the odometry frame
+    const Pose2 odom = compose(start_, rep.odom);  // the world frame, as the truth
+    r.odometry_trail.points.emplace_back(odom.x, odom.y);
     r.status.v_cmd = last_cmd_.v;
     r.status.w_cmd = last_cmd_.w;
     r.status.v = rep.twist.v;
@@ -133,21 +148,14 @@ class BulletRobot : public arcos::ServedRobot {
     const double period = robot_.firmware().params().report_period;
     if (t + 1e-9 < next_row_ * period) return;
     ++next_row_;
-    RobotReport r = report();
-    LogRow row;
-    row.t = t;
-    row.x_ref = row.x = r.odom.x;
-    row.y_ref = row.y = r.odom.y;
-    row.theta = r.odom.theta;
-    row.v = r.twist.v;
-    row.w = r.twist.w;
+    // The run's row (experiment/tracking_run.hpp): contact during the period since the last row.
+    LogRow row = make_log_row(t, start_, report(),
+                              LogTruth{robot_.true_pose(), robot_.true_twist(), touched_});
+    touched_ = false;
+    row.x_ref = row.x;
+    row.y_ref = row.y;
     row.v_ref = row.v_cmd = last_cmd_.v;
     row.w_ref = row.w_cmd = last_cmd_.w;
-    const Pose2 p = robot_.true_pose();
-    const Twist2 tw = robot_.true_twist();
-    row.x_true = p.x, row.y_true = p.y, row.theta_true = p.theta;
-    row.v_true = tw.v, row.w_true = tw.w;
-    row.contact = (bumps_.front | bumps_.rear) ? 1 : 0;
     log_->write(format_log_row(row));
     log_->write("\n");
   }
@@ -164,9 +172,11 @@ class BulletRobot : public arcos::ServedRobot {
 
  private:
   World& world_;
+  Pose2 start_;  // where the robot was placed: its odometry frame in the world
   SimRobot robot_;
   SonarParams sonar_ = pioneer3dx_sonar();
   arcos::Bumps bumps_;
+  bool touched_ = false;  // any obstacle contact since the last log row
   Twist2 last_cmd_;
   std::filesystem::path log_path_;
   std::unique_ptr<AtomicFile> log_;
@@ -306,10 +316,7 @@ class FirmwareRobot : public arcos::ServedRobot {
     fw_.set_accelerations(ta, td, ra, rd);
   }
   void reset_odometry() override { fw_.reset_odometry(); }
-  void estop() override {
-    fw_.command(*clock_, {0, 0});
-    fw_.enable(false);
-  }
+  void estop() override { fw_.emergency_stop(); }
   RobotReport report() const override { return fw_.report(*clock_); }
   std::int64_t encoder_left() const override { return ticks(angle_[0]); }
   std::int64_t encoder_right() const override { return ticks(angle_[1]); }

@@ -22,9 +22,11 @@ struct RobotCaps {
   double report_period = 0.1;                 // s, SIP cycle
   int sonars = 0;                             // sonar discs, numbered 0.., 8 to an array
   double sonar_max_range = 5.0;               // m, reported when no echo returns
+  bool bumpers = false;                       // 5 front and 5 rear bumper segments (P3-DX)
 };
 
-// Bumper segments pressed, bit i = segment i counted from the robot's left (ARCOS's order).
+// Bumper segments pressed (ARIA's order): front bit i counted from the robot's left, rear bit i
+// the segment opposite front i (at its angle + 180 deg), so rear bit 0 is the rear right.
 struct Bumps {
   std::uint8_t front = 0, rear = 0;
 };
@@ -41,7 +43,8 @@ class ServedRobot {
   virtual void set_accelerations(double trans_accel, double trans_decel, double rot_accel,
                                  double rot_decel) = 0;
   virtual void reset_odometry() = 0;
-  virtual void estop() = 0;                // halt now; motors stay off until ENABLE 1
+  // ESTOP: halt now, overriding the deceleration (the session ignores motion until ENABLE 1).
+  virtual void estop() = 0;
   virtual RobotReport report() const = 0;  // latest motor report (odometry, speeds, battery)
   virtual std::int64_t encoder_left() const { return 0; }  // absolute ticks, for ENCODER packets
   virtual std::int64_t encoder_right() const { return 0; }

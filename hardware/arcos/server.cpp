@@ -22,6 +22,7 @@ constexpr double kHeadingGain = 2.0;      // 1/s: HEAD/DHEAD turn rate per rad o
 constexpr double kMoveGain = 1.5;         // 1/s: MOVE speed per m of distance left
 constexpr double kMoveDone = 0.0005;      // m: MOVE holds still once this close (half a SIP mm)
 constexpr int kSonarsPerArray = 8;        // ARCOS: arrays of 8 discs, one disc each fires per cycle
+constexpr int kBumpSegments = 5;          // P3-DX: 5 front and 5 rear bumper segments (CONFIG)
 constexpr double kHeadingUpdate = 0.02;   // s between heading-mode set-point updates
 constexpr std::size_t kReadChunk = 4096;  // bytes read per connection per poll
 
@@ -48,6 +49,7 @@ Session::Session(ServedRobot& robot, Identity identity, bool offer_autobaud, Log
     polling_.push_back(seq);
     if (a < 4) sonar_flags_ |= static_cast<std::uint16_t>(1u << (a + 1));
   }
+  arrays_present_ = sonar_flags_;
   poll_next_.assign(polling_.size(), 0);
 }
 
@@ -69,13 +71,43 @@ void Session::receive(std::span<const std::uint8_t> bytes, double t,
 
 void Session::motion(double t) {
   last_host_command_ = t;
+  if (estopped_) {
+    // E-stopped: motion commands are not stored (ENABLE 1 would otherwise replay them).
+    v_ = w_ = 0;
+    robot_.keepalive();
+    return;
+  }
   robot_.command({v_, w_});
 }
 
-void Session::stop_motion(double t) {
+void Session::halt() {
   heading_mode_ = move_mode_ = false;
   v_ = w_ = 0;
-  motion(t);
+  robot_.command({0, 0});
+}
+
+bool Session::malformed(const std::string& what) {
+  ++counters_.malformed;
+  // Logged, but not without bound: a hostile client must not flood the log.
+  if (log_ && (counters_.malformed <= 10 || counters_.malformed % 1000 == 0))
+    log_("dropped " + what + " (" + std::to_string(counters_.malformed) + " so far)");
+  return false;
+}
+
+double Session::heading_now() const {
+  RobotReport r = robot_.report();
+  // A SETO whose report has not come yet: the heading is already 0 in the frame it made.
+  if (seto_at_ >= 0 && r.t <= seto_at_) return 0;
+  return r.odom.theta;
+}
+
+double Session::path_travelled() const {
+  // The signed path length from the encoders: SETO does not touch them, turns do not count.
+  if (!(caps_.ticks_per_m > 0)) return 0;
+  return 0.5 *
+         (static_cast<double>(robot_.encoder_left()) +
+          static_cast<double>(robot_.encoder_right())) /
+         caps_.ticks_per_m;
 }
 
 ConfigPacket Session::config() const {
@@ -102,6 +134,14 @@ ConfigPacket Session::config() const {
   c.trans_decel = static_cast<std::uint16_t>(units::speed_mm(td_));
   c.auto_baud = offer_autobaud_ ? 2 : 0;
   c.ticks_mm = static_cast<std::uint16_t>(units::saturate(caps_.ticks_per_m / 1000, 0, 65535));
+  // What the robot carries: the SIP's sonar and bumper bits mean something only with these. The
+  // doc's layout has FrontSonar as the count of front discs (array 1) and RearSonar the rear ones.
+  const int arrays = (caps_.sonars + kSonarsPerArray - 1) / kSonarsPerArray;
+  c.front_sonar = static_cast<std::uint16_t>(std::min(caps_.sonars, kSonarsPerArray));
+  c.rear_sonar = static_cast<std::uint8_t>(std::max(0, caps_.sonars - kSonarsPerArray));
+  c.front_bumps = caps_.bumpers ? kBumpSegments : 0;
+  c.rear_bumps = caps_.bumpers ? kBumpSegments : 0;
+  c.sonar_cycle = arrays > 0 ? static_cast<std::uint8_t>(std::lround(sonar_interval_ * 1000)) : 0;
   c.firmware_version = "tracklab-sim";
   return c;
 }
@@ -133,10 +173,7 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
   Argument a = parse_argument(p);
   auto need_int = [&]() {
     if (a.kind == Argument::Kind::kInt) return true;
-    ++counters_.malformed;
-    if (log_ && (counters_.malformed <= 10 || counters_.malformed % 1000 == 0))
-      log_("dropped " + command_name(id) + ": expected an integer argument");
-    return false;
+    return malformed(command_name(id) + ": expected an integer argument");
   };
   ++counters_.commands;
   // The watchdog is fed by any command (ARIA sends only PULSE during a long MOVE or HEAD); STEP
@@ -163,6 +200,9 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
       break;
     case cmd::kEnable:
       if (!need_int()) break;
+      // Both ways the robot starts from rest: no set-point or goal from before (or from an
+      // e-stop) is replayed.
+      halt();
       if (a.value != 0) estopped_ = false;
       robot_.enable(a.value != 0);
       robot_.keepalive();
@@ -191,16 +231,9 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
       robot_.keepalive();
       break;
     case cmd::kSetO: {
-      // Goals in progress keep their meaning: a MOVE keeps the distance it has left, a HEAD the
-      // turn it has left, both now in the new frame (where the robot's heading is 0).
-      RobotReport r = robot_.report();
-      if (move_mode_) {
-        double done = (r.odom.x - move_x0_) * std::cos(move_th0_) +
-                      (r.odom.y - move_y0_) * std::sin(move_th0_);
-        move_distance_ -= done;
-        move_x0_ = move_y0_ = move_th0_ = 0;
-      }
-      if (heading_mode_) heading_target_ = wrap_pi(heading_target_ - r.odom.theta);
+      // Goals in progress keep their meaning: a MOVE counts encoder travel, which SETO does not
+      // touch; a HEAD keeps the turn it has left, now in the new frame (heading 0).
+      if (heading_mode_) heading_target_ = wrap_pi(heading_target_ - heading_now());
       seto_at_ = t;
       robot_.reset_odometry();
       robot_.keepalive();
@@ -208,11 +241,8 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
     }
     case cmd::kMove: {
       if (!need_int()) break;
-      RobotReport r = robot_.report();
       move_mode_ = true;
-      move_x0_ = r.odom.x;
-      move_y0_ = r.odom.y;
-      move_th0_ = r.odom.theta;
+      move_start_ = path_travelled();
       move_distance_ = units::mm_to_m(a.value);
       last_heading_update_ = -1e9;  // the next tick sets the speed
       robot_.keepalive();
@@ -244,7 +274,7 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
     case cmd::kHead:
     case cmd::kDHead: {
       if (!need_int()) break;
-      double th = robot_.report().odom.theta;
+      double th = heading_now();
       heading_target_ = wrap_pi(units::deg_to_rad(a.value) + (id == cmd::kDHead ? th : 0.0));
       heading_mode_ = true;
       last_heading_update_ = -1e9;
@@ -252,11 +282,10 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
       break;
     }
     case cmd::kStop:
-      stop_motion(t);
+      halt();
       break;
     case cmd::kEStop:
-      v_ = w_ = 0;
-      heading_mode_ = move_mode_ = false;
+      halt();
       estopped_ = true;
       robot_.estop();
       break;
@@ -270,11 +299,12 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
       robot_.keepalive();
       break;
     case cmd::kSonar: {
-      // ARCOS: bit 0 on/off, bits 1-4 the arrays it applies to (none given: all of them).
+      // ARCOS: bit 0 on/off, bits 1-4 the arrays it applies to (none given: all of them). Only
+      // arrays the robot has can be on: FLAGS bits 1-4 say which arrays are firing.
       if (!need_int()) break;
       unsigned arrays = (static_cast<unsigned>(a.value) >> 1) & 0xF;
       if (arrays == 0) arrays = 0xF;
-      auto bits = static_cast<std::uint16_t>(arrays << 1);
+      auto bits = static_cast<std::uint16_t>((arrays << 1) & arrays_present_);
       sonar_flags_ = a.value & 1 ? sonar_flags_ | bits : sonar_flags_ & ~bits;
       robot_.keepalive();
       break;
@@ -283,8 +313,7 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
       // A string of disc numbers 1..32 (1-8 array 1, 9-16 array 2, ...): each array named gets
       // that firing order; an empty string turns every array off, orders kept.
       if (a.kind != Argument::Kind::kString) {
-        ++counters_.malformed;
-        if (log_) log_("dropped POLLING: expected a string of sonar numbers");
+        malformed("POLLING: expected a string of sonar numbers");
         break;
       }
       if (a.text.empty()) {
@@ -302,9 +331,7 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
           if (s.size() < 16) s.push_back(disc);
         }
         if (bad) {
-          ++counters_.malformed;
-          if (log_)
-            log_("dropped POLLING: a sonar number outside 1.." + std::to_string(caps_.sonars));
+          malformed("POLLING: a sonar number outside 1.." + std::to_string(caps_.sonars));
           break;
         }
         for (std::size_t k = 0; k < seq.size(); ++k) {
@@ -318,7 +345,9 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
     }
     case cmd::kSonarCycle:
       if (!need_int()) break;
-      sonar_interval_ = std::clamp(a.value, 2, 120) / 1000.0;  // ARCOS: 2..120 ms
+      // The 2..120 ms bounds are estimates, not from a source at hand: the CONFIG field is a u8
+      // of ms, and below 2 ms the echo of a 5 m range (29 ms) could not return anyway.
+      sonar_interval_ = std::clamp(a.value, 2, 120) / 1000.0;
       robot_.keepalive();
       break;
     case cmd::kBumpStall:
@@ -330,8 +359,7 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
       if (!need_int()) break;
       int rate = hostbaud_rate(a.value);
       if (rate < 0) {
-        ++counters_.malformed;
-        if (log_) log_("dropped HOSTBAUD " + std::to_string(a.value) + ": unknown rate code");
+        malformed("HOSTBAUD " + std::to_string(a.value) + ": unknown rate code");
         break;
       }
       if (offer_autobaud_) baud_change_ = rate;
@@ -371,18 +399,20 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
 
 void Session::position_control(double t) {
   if (!heading_mode_ && !move_mode_) return;
+  if (estopped_) return;
   if (t - last_host_command_ >= caps_.watchdog_timeout) {
-    // The watchdog: no host command for too long ends the goals with a zero set-point.
-    heading_mode_ = move_mode_ = false;
-    v_ = w_ = 0;
-    robot_.command({0, 0});
+    // The watchdog: no host command for too long holds the robot at a zero set-point; the goals
+    // stay, and the next command (a PULSE will do) resumes them, as the firmware does.
+    if (!watchdog_tripped_) robot_.command({0, 0});
+    watchdog_tripped_ = true;
     return;
   }
+  if (watchdog_tripped_) last_heading_update_ = -1e9;  // resumed: set the speeds now
+  watchdog_tripped_ = false;
   if (t - last_heading_update_ < kHeadingUpdate) return;
   RobotReport r = robot_.report();
-  // After SETO the goals are in the new frame: wait for the first report made in it.
-  if (seto_at_ >= 0 && r.t <= seto_at_) return;
-  seto_at_ = -1;
+  // After SETO the heading goal is in the new frame: wait for the first report made in it.
+  if (heading_mode_ && seto_at_ >= 0 && r.t <= seto_at_) return;
   if (heading_mode_) {
     double err = wrap_pi(heading_target_ - r.odom.theta);
     // The fastest turn that can still brake at RotDecel in time, then proportional near 0.
@@ -390,10 +420,9 @@ void Session::position_control(double t) {
     w_ = std::copysign(mag, err);
   }
   if (move_mode_) {
-    // Progress along the heading the MOVE began with: a turn on the way does not count.
-    double done =
-        (r.odom.x - move_x0_) * std::cos(move_th0_) + (r.odom.y - move_y0_) * std::sin(move_th0_);
-    double left = move_distance_ - done;
+    // Progress is path length from the encoders, now (not the report's age), as the firmware
+    // counts it: a turn on the way neither adds nor takes away.
+    double left = move_distance_ - (path_travelled() - move_start_);
     // The same braking law on the translational profile: as fast as SETV allows while a stop at
     // TransDecel (with a factor 2 of margin for the latency and the report's age) still fits.
     double mag =
@@ -436,10 +465,13 @@ void Session::tick(double t, std::vector<std::uint8_t>& out) {
   if (front_hit || rear_hit) {
     if (log_)
       log_(std::string("bump stall: ") + (front_hit ? "front" : "rear") + " bumper pressed");
-    heading_mode_ = move_mode_ = false;
-    v_ = w_ = 0;
-    robot_.command({0, 0});
+    halt();
+    bump_stalled_ = true;
   }
+  // ARIA: BUMPSTALL "stops and registers a stall": the SIP's stall bits stay set while the
+  // bumper that stopped the robot is pressed.
+  if (bump_stalled_ && !((b.front && (bump_stall_ & 1)) || (b.rear && (bump_stall_ & 2))))
+    bump_stalled_ = false;
   last_bumps_ = b;
   position_control(t);
   fire_sonar(t);
@@ -460,14 +492,15 @@ void Session::send_report(double /*t*/, std::vector<std::uint8_t>& out) {
   m.vel_right = units::wheel_to_wire(r.v_right);
   m.moving = m.vel_left != 0 || m.vel_right != 0;
   m.battery = units::battery_to_wire(r.battery);
+  const bool stall_l = r.stall_left || bump_stalled_, stall_r = r.stall_right || bump_stalled_;
   m.stall_bumpers = static_cast<std::uint16_t>(
-      (r.stall_left ? kStallLeft : 0) | (r.stall_right ? kStallRight : 0) |
-      ((last_bumps_.rear & 0x7F) << 1) | ((last_bumps_.front & 0x7F) << 9));
+      (stall_l ? kStallLeft : 0) | (stall_r ? kStallRight : 0) | ((last_bumps_.rear & 0x7F) << 1) |
+      ((last_bumps_.front & 0x7F) << 9));
   m.sonar = std::move(fresh_);
   fresh_.clear();
   m.control = heading_mode_ ? units::angle_to_wire(heading_target_) : m.th;
-  m.flags = static_cast<std::uint16_t>((r.motors_enabled ? kFlagMotorsEnabled : 0) | sonar_flags_ |
-                                       (estopped_ ? kFlagEStop : 0));
+  m.flags = static_cast<std::uint16_t>((r.motors_enabled && !estopped_ ? kFlagMotorsEnabled : 0) |
+                                       sonar_flags_ | (estopped_ ? kFlagEStop : 0));
   m.extras.count = SipExtras::kAll;
   m.extras.battery_x10 = units::battery_x10_to_wire(r.battery);
   m.extras.rotvel = units::rotvel_to_wire(r.twist.w);

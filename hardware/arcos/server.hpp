@@ -77,23 +77,32 @@ class Session {
   int baud_change_ = -1;
   void position_control(double t);  // MOVE and HEAD/DHEAD: the set-points toward the goals
   void fire_sonar(double t);        // the discs due by t, one per array per sonar cycle
-  void stop_motion(double t);       // both channels to velocity 0, as STOP
-  double v_ = 0, w_ = 0;            // set-points as last commanded
+  void halt();  // both channels to velocity 0 and the position goals ended, as STOP
+  bool malformed(const std::string& what);  // counts and (throttled) logs a dropped command
+  double heading_now() const;     // the odometry heading, 0 while a SETO's report is pending
+  double path_travelled() const;  // m, signed path length from the encoders (+ forward)
+  double v_ = 0, w_ = 0;          // set-points as last commanded
   double v_max_, w_max_, ta_, td_, ra_, rd_;
   // ARCOS drives the two channels independently: translation by VEL (speed) or MOVE (distance),
   // rotation by RVEL (speed) or HEAD/DHEAD (heading); VEL2 and STOP set both to speed.
   bool heading_mode_ = false, move_mode_ = false;
   double heading_target_ = 0, last_heading_update_ = -1e9, last_host_command_ = 0;
-  double move_x0_ = 0, move_y0_ = 0, move_th0_ = 0, move_distance_ = 0;
+  double move_start_ = 0, move_distance_ = 0;  // m: path_travelled() at MOVE, distance asked
+  bool watchdog_tripped_ = false;              // held at zero by the watchdog, goals kept
   double seto_at_ = -1;  // SETO's time: position goals wait for the report after it
   double next_report_ = 0;
   int encoder_mode_ = 0;
   std::uint16_t sonar_flags_ = 0;          // SIP FLAGS bits 1-4: arrays on
+  std::uint16_t arrays_present_ = 0;       // the same bits for the arrays the robot has
   std::vector<std::vector<int>> polling_;  // per array, the discs in firing order
   std::vector<std::size_t> poll_next_;     // per array, the index of the next disc to fire
+  // 40 ms per disc and array (25 Hz): an estimate of ARCOS's default SonarCycle, no source at
+  // hand gives it; SONAR_CYCLE changes it and CONFIG reports it.
   double sonar_interval_ = 0.04, next_sonar_ = 0;
   std::vector<SonarReading> fresh_;  // readings since the last SIP, one per disc
-  int bump_stall_ = 3;               // BUMPSTALL: 1 front, 2 rear, 3 both stop the robot
+  // BUMPSTALL: 1 front, 2 rear, 3 both stop the robot; ARIA's ArCommands.h: "Off (default) is 0".
+  int bump_stall_ = 0;
+  bool bump_stalled_ = false;  // stopped by a bumper still pressed: the SIP's stall bits are set
   Bumps last_bumps_;
   bool estopped_ = false;
   bool allow_lockstep_ = false, lockstep_ = false, told_no_lockstep_ = false;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,14 +36,23 @@ class SensorRobot : public testing::RampRobot {
   }
   Bumps bumps() const override { return pressed; }
   RobotReport report() const override {
-    RobotReport r = RampRobot::report();
+    RobotReport r = stale ? snapshot : RampRobot::report();
     r.stall_left = stall_left;
     r.stall_right = stall_right;
     return r;
   }
+  // stale: report() gives the pose of the last 100 ms boundary, as a firmware's SIP does, and
+  // SETO does not touch it: the session must not take a position origin from it.
+  void advance() override {
+    RampRobot::advance();
+    if (++steps % 10 == 0) snapshot = RampRobot::report();
+  }
   std::vector<int> fired;
   Bumps pressed;
   bool stall_left = false, stall_right = false;
+  bool stale = false;
+  RobotReport snapshot;
+  int steps = 0;
 };
 
 struct Motion : ::testing::Test {
@@ -51,6 +61,7 @@ struct Motion : ::testing::Test {
   Session s{robot, Identity{}, false, [this](const std::string& m) { log.push_back(m); }};
   Bytes out;
   std::vector<MotorReport> sips;
+  double path = 0;  // m, signed path length of the robot (the integral of v)
 
   void send(const Bytes& b) { s.receive(b, robot.time(), out); }
   void connect() {
@@ -72,6 +83,7 @@ struct Motion : ::testing::Test {
     const int n = static_cast<int>(std::lround(seconds / testing::RampRobot::kDt));
     for (int i = 0; i < n; ++i) {
       robot.advance();
+      path += robot.speed().v * testing::RampRobot::kDt;
       s.tick(robot.time(), out);
       if (pulse && i % 50 == 49) send(command(cmd::kPulse));
       vmax = std::max(vmax, std::abs(robot.speed().v));
@@ -119,12 +131,33 @@ TEST_F(Motion, PulsesKeepALongMoveGoingAndSilenceStopsIt) {
   run(20);  // ARIA sends nothing but PULSE during a MOVE: the watchdog must be fed by them
   EXPECT_NEAR(robot.pose().x, 3.0, 0.002);
   send(command(cmd::kMove, 3000));
-  run(2.5, false);  // silence: the watchdog ends the goal after 2 s with a zero set-point
+  run(2.5, false);  // silence: the watchdog holds a zero set-point after 2 s
   EXPECT_EQ(robot.target().v, 0);
-  run(3);
+  run(1.0, false);
   // 2 s of driving (1 s ramp to SETV's 0.3 m/s: 0.15 m, then 1 s at 0.3: 0.3 m) and the 1 s
-  // brake at 0.3 m/s^2 (0.15 m): 0.6 m of the 3 m asked for.
+  // brake at 0.3 m/s^2 (0.15 m): 0.6 m of the 3 m asked for, then at rest.
   EXPECT_NEAR(robot.pose().x, 3.0 + 0.15 + 0.3 + 0.15, 0.01);
+  EXPECT_EQ(robot.speed().v, 0);
+  // The goal was kept: the doc's robot "resumes when commands return". PULSEs (from 0.5 s on)
+  // bring the MOVE back, and it ends at the 3 m asked for: 2.4 m left at 0.3 m/s, ~9 s.
+  run(15);
+  EXPECT_NEAR(robot.pose().x, 6.0, 0.002);
+  EXPECT_NEAR(robot.speed().v, 0, 1e-3);
+}
+
+TEST_F(Motion, MoveCountsPathLengthWhileRvelTurns) {
+  // MOVE with RVEL turning the robot at 20 deg/s on the other channel: the robot drives an arc,
+  // and the MOVE ends after 1 m of path (the encoders' mean), not of progress along its first
+  // heading (which a circle of radius 0.05/0.35 = 2.9 m would give only after 1.05 m of path,
+  // and a longer turn never).
+  connect();
+  send(command(cmd::kSetV, 50));  // 0.05 m/s: 20 s of path, 400 deg of turn
+  send(command(cmd::kRVel, 20));
+  send(command(cmd::kMove, 1000));
+  run(30);
+  EXPECT_NEAR(path, 1.0, 0.002);
+  EXPECT_NEAR(robot.speed().v, 0, 1e-3);
+  EXPECT_NEAR(robot.speed().w, 20 * std::numbers::pi / 180, 1e-9);  // RVEL goes on
 }
 
 TEST_F(Motion, VelocityCommandsEndTheirOwnChannelsPositionModeOnly) {
@@ -151,13 +184,51 @@ TEST_F(Motion, VelocityCommandsEndTheirOwnChannelsPositionModeOnly) {
   double x = robot.pose().x;
   run(2);
   EXPECT_NEAR(robot.pose().x, x, 1e-9);
+  // VEL2 5, 5 (x 20 mm/s: 0.1 m/s each wheel) during a MOVE and a DHEAD: the wheel speeds
+  // hold, the MOVE's braking law and the DHEAD's turn do not come back.
+  send(command(cmd::kMove, 1000));
+  send(command(cmd::kDHead, 90));
+  run(0.5);
+  send(command(cmd::kVel2, (5 << 8) | 5));
+  run(3);  // w from at most 0.5 rad/s to 0 at 1 rad/s^2, v to 0.1 m/s: within 2 s
+  double th = robot.pose().theta;
+  run(2);
+  EXPECT_NEAR(robot.speed().v, 0.1, 1e-9);
+  EXPECT_NEAR(robot.speed().w, 0, 1e-9);
+  EXPECT_NEAR(robot.pose().theta, th, 1e-9);
+  // STOP ends a MOVE (and a DHEAD): 0.1 m/s at 0.3 m/s^2 is at rest after 1/3 s.
+  send(command(cmd::kMove, 1000));
   send(command(cmd::kDHead, 90));
   run(0.5);
   send(command(cmd::kStop));
   run(2);
-  double th = robot.pose().theta;
+  const Pose2 p1 = robot.pose();
   run(2);
-  EXPECT_NEAR(robot.pose().theta, th, 1e-9);
+  EXPECT_NEAR(robot.pose().x, p1.x, 1e-9);
+  EXPECT_NEAR(robot.pose().y, p1.y, 1e-9);
+  EXPECT_NEAR(robot.pose().theta, p1.theta, 1e-9);
+}
+
+TEST_F(Motion, SetoThenMoveOrDheadWithinOneReportCycleStartFromTheNewOrigin) {
+  // The report is up to 100 ms old and SETO does not reach it here: MOVE counts from the
+  // encoders and DHEAD from heading 0, so neither takes the old frame's pose for its origin.
+  robot.stale = true;
+  connect();
+  send(command(cmd::kMove, 500));
+  run(8.05);  // done (0.5 m needs ~5 s), and 50 ms into a report cycle
+  ASSERT_NEAR(robot.pose().x, 0.5, 0.003);
+  ASSERT_NEAR(robot.snapshot.odom.x, 0.5, 0.003);
+  send(command(cmd::kSetO));
+  send(command(cmd::kMove, 500));
+  run(10);
+  EXPECT_NEAR(robot.pose().x, 0.5, 0.003);  // 0.5 m from the SETO, not 0.5 m from the old x
+  send(command(cmd::kDHead, -45));
+  run(6.05);
+  ASSERT_NEAR(robot.pose().theta, -std::numbers::pi / 4, 0.02);
+  send(command(cmd::kSetO));
+  send(command(cmd::kDHead, 90));  // the report still says -45 deg: DHEAD counts from 0
+  run(6);
+  EXPECT_NEAR(robot.pose().theta, std::numbers::pi / 2, 0.02);
 }
 
 TEST_F(Motion, SetoResetsOdometryAndAMoveKeepsWhatIsLeft) {
@@ -201,7 +272,10 @@ TEST_F(Motion, EstopHaltsUntilEnableAndShowsInTheFlags) {
   send(command(cmd::kVel, 300));     // ignored while e-stopped
   run(1);
   EXPECT_EQ(robot.speed().v, 0);
-  send(command(cmd::kEnable, 1));  // the release
+  send(command(cmd::kEnable, 1));  // the release: the VEL sent during the e-stop is gone
+  run(1);
+  EXPECT_EQ(robot.target().v, 0);
+  EXPECT_EQ(robot.speed().v, 0);
   send(command(cmd::kVel, 300));
   run(2);
   EXPECT_EQ(sips.back().flags & kFlagEStop, 0);
@@ -211,8 +285,20 @@ TEST_F(Motion, EstopHaltsUntilEnableAndShowsInTheFlags) {
   EXPECT_FALSE(sips.back().moving);
 }
 
+TEST_F(Motion, BumpStallIsOffUntilTheClientAsks) {
+  // ARIA's ArCommands.h: BUMPSTALL "Off (default) is 0": a front bump is only reported.
+  connect();
+  send(command(cmd::kVel, 300));
+  run(1.5);
+  robot.pressed = {0b00100, 0};
+  run(0.2);
+  EXPECT_EQ(sips.back().stall_bumpers, 0b00100 << 9);
+  EXPECT_NEAR(robot.target().v, 0.3, 1e-12);
+}
+
 TEST_F(Motion, StallAndBumperBitsInTheReport) {
   connect();
+  send(command(cmd::kBumpStall, 3));
   robot.stall_left = true;
   run(0.2);
   EXPECT_EQ(sips.back().stall_bumpers, kStallLeft);
@@ -221,7 +307,8 @@ TEST_F(Motion, StallAndBumperBitsInTheReport) {
   run(0.2);
   EXPECT_EQ(sips.back().stall_bumpers, kStallRight);
   robot.stall_right = false;
-  // Driving forward, a rear bump changes nothing; a front one stops the robot (BUMPSTALL 3).
+  // Driving forward, a rear bump changes nothing; a front one stops the robot (BUMPSTALL 3) and
+  // registers a stall (ARIA): both stall bits while that bumper is pressed.
   send(command(cmd::kVel, 300));
   run(1.5);
   robot.pressed.rear = 0b00010;
@@ -230,12 +317,16 @@ TEST_F(Motion, StallAndBumperBitsInTheReport) {
   EXPECT_NEAR(robot.target().v, 0.3, 1e-12);
   robot.pressed = {0b00100, 0};
   run(0.2);
-  EXPECT_EQ(sips.back().stall_bumpers, 0b00100 << 9);
+  EXPECT_EQ(sips.back().stall_bumpers, (0b00100 << 9) | kStallLeft | kStallRight);
   EXPECT_EQ(robot.target().v, 0);
   // Still pressed, the client may back away.
   send(command(cmd::kVel, -100));
   run(0.5);
   EXPECT_NEAR(robot.target().v, -0.1, 1e-12);
+  EXPECT_EQ(sips.back().stall_bumpers, (0b00100 << 9) | kStallLeft | kStallRight);
+  robot.pressed = {};
+  run(0.2);
+  EXPECT_EQ(sips.back().stall_bumpers, 0);  // released: no stall
   // BUMPSTALL 0: bumps are reported only.
   robot.pressed = {};
   send(command(cmd::kBumpStall, 0));
@@ -244,6 +335,48 @@ TEST_F(Motion, StallAndBumperBitsInTheReport) {
   robot.pressed = {1, 0};
   run(0.2);
   EXPECT_NEAR(robot.target().v, 0.3, 1e-12);
+}
+
+TEST_F(Motion, ConfigSaysWhatSonarAndBumpersTheRobotHas) {
+  // SensorRobot: 16 discs (8 front in array 1, 8 rear in array 2), no bumpers in its caps.
+  connect();
+  send(command(cmd::kConfig, 1));
+  Receiver r;
+  r.feed(out);
+  out.clear();
+  std::optional<ConfigPacket> c;
+  while (auto p = r.next())
+    if (auto d = decode_config(*p)) c = d;
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->front_sonar, 8);
+  EXPECT_EQ(c->rear_sonar, 8);
+  EXPECT_EQ(c->front_bumps, 0);
+  EXPECT_EQ(c->rear_bumps, 0);
+  EXPECT_EQ(c->sonar_cycle, 40);  // ms, the default cycle
+  send(command(cmd::kSonarCycle, 20));
+  send(command(cmd::kConfig, 1));
+  r.feed(out);
+  out.clear();
+  while (auto p = r.next())
+    if (auto d = decode_config(*p)) c = d;
+  EXPECT_EQ(c->sonar_cycle, 20);
+}
+
+TEST_F(Motion, SonarOneTurnsOnOnlyTheArraysTheRobotHas) {
+  // FLAGS bits 1-4 say which arrays fire: SONAR 1 (all arrays) on a 2-array robot is 0x06.
+  connect();
+  send(command(cmd::kSonar, 0));
+  send(command(cmd::kSonar, 1));
+  run(0.2);
+  EXPECT_EQ(sips.back().flags & 0x1E, 0x06);
+}
+
+TEST_F(Motion, MalformedPollingIsLoggedThrottled) {
+  connect();
+  log.clear();
+  for (int i = 0; i < 50; ++i) send(command(cmd::kPolling, 7));  // not a string
+  EXPECT_EQ(s.counters().malformed, 50u);
+  EXPECT_EQ(log.size(), 10u);  // the first 10, then one per 1000
 }
 
 // Per array, the discs fired in order, from a run's SIPs.

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <numbers>
+#include <sstream>
 #include <thread>
 
 #include "experiment/tracking_run.hpp"
@@ -157,6 +158,7 @@ TEST(ServedWorld, DrivingIntoAWallPressesTheFrontBumperAndStops) {
   for (std::uint8_t c : {cmd::kSync0, cmd::kSync1, cmd::kSync2, cmd::kOpen})
     s.receive(command(c), world->time(), out);
   s.receive(command(cmd::kEnable, 1), world->time(), out);
+  s.receive(command(cmd::kBumpStall, 3), world->time(), out);  // off by default (ArCommands.h)
   s.receive(command(cmd::kVel, 300), world->time(), out);
   std::uint16_t bumps = 0;
   // 0.79 m to go to the bumper's face (x = 0.21 m): ~3.1 s at 0.3 m/s after the 1 s ramp.
@@ -239,6 +241,124 @@ TEST(ServedWorld, OutWritesARunLogFromTheFirstConnection) {
   EXPECT_EQ(std::count(last.begin(), last.end(), ','), 17);  // 18 columns, none empty at the end
   EXPECT_NE(last.back(), ',');
   EXPECT_THROW(session::make_served_world(profile(), 1, "firmware", wo), std::invalid_argument);
+}
+
+// The bumpers seen from the server while the robot does one thing for `seconds`: the bits ever
+// pressed, and the first rear value seen.
+struct BumpWatch {
+  std::uint8_t front = 0, rear = 0, first_rear = 0;
+};
+BumpWatch watch(ServedWorld& world, ServedRobot& r, double seconds) {
+  BumpWatch b;
+  for (int i = 0; i < std::lround(seconds / world.step_period()); ++i) {
+    world.advance();
+    if (i % 500 == 0) r.keepalive();
+    Bumps now = r.bumps();
+    b.front |= now.front;
+    b.rear |= now.rear;
+    if (!b.first_rear) b.first_rear = now.rear;
+  }
+  return b;
+}
+
+TEST(ServedWorld, ASideScrapePressesNoBumper) {
+  // A box beside the chassis' left side (y = 0.13 m), 5 mm away, between the left wheel
+  // (|x| <= 97.5 mm) and the rear bumper (x <= -0.273 m): turning clockwise swings the rear left
+  // of the chassis into its corner at (-0.25, 0.135) after 0.005 / 0.25 = 0.02 rad. The chassis'
+  // side is no bumper: no bits, while the box holds the turn far short of the 0.4 rad free.
+  session::ServedWorldOptions wo;
+  Obstacle box;
+  box.x = -0.185, box.y = 0.135 + 0.05;
+  box.length = 0.13, box.width = 0.1, box.height = 0.3;
+  wo.obstacles.push_back(box);
+  auto world = session::make_served_world(profile(), 1, "bullet", wo);
+  ServedRobot& r = world->robot(0);
+  r.command({0, -0.3});
+  BumpWatch b = watch(*world, r, 2.0);
+  EXPECT_GT(r.true_pose()->theta, -0.15) << "the box did not stop the turn: no contact";
+  EXPECT_EQ(b.front, 0);
+  EXPECT_EQ(b.rear, 0);
+}
+
+TEST(ServedWorld, ARearHitPressesTheRearBumperInAriasOrder) {
+  // A post behind the robot's right (y = -0.125 m): backing into it, the rear bumper's face
+  // (x = -0.301 m) meets it at a bearing of atan2(-0.125, -0.301) = -157 deg, 67 deg clockwise
+  // from the robot's right (-90 deg): rear segment 1 (36..72 deg), ARIA's rear-right side, bit 1.
+  session::ServedWorldOptions wo;
+  Obstacle post;
+  post.shape = Obstacle::Shape::Cylinder;
+  post.radius = 0.04;
+  post.x = -0.301 - 0.04 - 0.15;
+  post.y = -0.125;
+  post.height = 0.3;
+  wo.obstacles.push_back(post);
+  auto world = session::make_served_world(profile(), 1, "bullet", wo);
+  ServedRobot& r = world->robot(0);
+  r.command({-0.2, 0});
+  BumpWatch b = watch(*world, r, 3.0);
+  EXPECT_EQ(b.front, 0);
+  EXPECT_EQ(b.first_rear, 0b00010);
+  EXPECT_NEAR(r.true_pose()->x, -0.15, 0.03);  // held at the post: the bumper at its face
+}
+
+TEST(ServedWorld, EstopStopsWellInsideTheDecelerationDistance) {
+  // From 0.5 m/s, TransDecel 0.3 m/s^2 needs v^2 / (2 a) = 0.42 m; ESTOP overrides it: the
+  // PID brakes the wheels at full duty. A third of that distance is a clear margin for "at once".
+  auto world = session::make_served_world(profile(), 1, "bullet");
+  ServedRobot& r = world->robot(0);
+  r.set_max_speeds(0.5, 1.0);
+  r.command({0.5, 0});
+  auto run = [&](double seconds) {
+    for (int i = 0; i < std::lround(seconds / world->step_period()); ++i) {
+      world->advance();
+      if (i % 500 == 0) r.keepalive();  // the host's PULSE: the watchdog must not stop it
+    }
+  };
+  run(3.0);  // the 1.7 s ramp and the latency
+  ASSERT_NEAR(r.true_twist()->v, 0.5, 0.02);
+  const double x0 = r.true_pose()->x;
+  r.estop();
+  run(2.0);
+  EXPECT_LT(r.true_pose()->x - x0, 0.42 / 3);
+  EXPECT_NEAR(r.true_twist()->v, 0, 0.01);
+}
+
+TEST(ServedWorld, OutLogsOdometryInTheWorldFrameOfEachRobot) {
+  // serve --out with a start pose (1, 2, 90 deg) and two robots: robot 1 starts at (1, 5). Its
+  // odometry (0, 0, 0 at start) composed with that start is where its truth is: x - x_true ~ 0.
+  test::TempDir dir;
+  session::ServedWorldOptions wo;
+  wo.out = dir.path();
+  wo.start = {1.0, 2.0, std::numbers::pi / 2};
+  auto world = session::make_served_world(profile(), 2, "bullet", wo);
+  for (int i = 0; i < 200; ++i) world->advance();  // settled on the wheels
+  world->robot(1).connected();
+  world->robot(1).command({0.2, 0});
+  for (int i = 0; i < 2000; ++i) world->advance();  // 2 s: 0.2 m north, heading +y
+  session::finish_served_world(*world);
+  std::ifstream in(dir.path() / "robot-1" / "log.csv");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    for (std::string f; std::getline(ss, f, ',');) v.push_back(std::stod(f));
+    rows.push_back(v);
+  }
+  ASSERT_EQ(rows.size(), 21u);
+  // Columns: t, x_ref, y_ref, x, y, theta, v, w, v_ref, w_ref, v_cmd, w_cmd, x_true, y_true,
+  // theta_true, v_true, w_true, contact.
+  for (const auto& row : {rows.front(), rows.back()}) {
+    ASSERT_EQ(row.size(), 18u);
+    EXPECT_NEAR(row[3], row[12], 0.005);  // odometry against truth: the SIP's mm and slip
+    EXPECT_NEAR(row[4], row[13], 0.005);
+    EXPECT_NEAR(std::remainder(row[5] - row[14], 2 * std::numbers::pi), 0, 0.01);
+    EXPECT_EQ(row[17], 0);  // touched nothing
+  }
+  EXPECT_NEAR(rows.front()[3], 1.0, 0.005);
+  EXPECT_NEAR(rows.front()[4], 5.0, 0.005);
+  EXPECT_GT(rows.back()[4], 5.0 + 0.15);  // drove +y, the start's heading
 }
 
 }  // namespace

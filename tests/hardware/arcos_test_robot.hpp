@@ -15,7 +15,9 @@ namespace tracklab::arcos::testing {
 
 class RampRobot : public ServedRobot, public ServedWorld {
  public:
-  static constexpr double kDt = 0.01;  // s per step
+  static constexpr double kDt = 0.01;           // s per step
+  static constexpr double kTicksPerM = 128000;  // caps().ticks_per_m
+  static constexpr double kHalfTrack = 0.165;   // m, half caps().wheel_separation
 
   RobotCaps caps() const override {
     RobotCaps c;
@@ -26,7 +28,7 @@ class RampRobot : public ServedRobot, public ServedWorld {
     c.trans_accel = c.trans_decel = 0.3;
     c.rot_accel = c.rot_decel = 1.0;
     c.wheel_separation = 0.33;
-    c.ticks_per_m = 128000;
+    c.ticks_per_m = kTicksPerM;
     return c;
   }
   void command(const Twist2& c) override {
@@ -63,6 +65,16 @@ class RampRobot : public ServedRobot, public ServedWorld {
     speed_ = {};
     enabled_ = false;
   }
+  // Wheel rim travel in ticks (ticks_per_m of caps()), integrated from the speeds; SETO leaves
+  // them alone, as a real robot's encoders.
+  std::int64_t encoder_left() const override {
+    std::lock_guard l(m_);
+    return std::llround(wheel_l_ * kTicksPerM);
+  }
+  std::int64_t encoder_right() const override {
+    std::lock_guard l(m_);
+    return std::llround(wheel_r_ * kTicksPerM);
+  }
   RobotReport report() const override {
     std::lock_guard l(m_);
     RobotReport r;
@@ -95,6 +107,8 @@ class RampRobot : public ServedRobot, public ServedWorld {
     pose_.x += speed_.v * std::cos(pose_.theta) * kDt;
     pose_.y += speed_.v * std::sin(pose_.theta) * kDt;
     pose_.theta = std::remainder(pose_.theta + speed_.w * kDt, 2 * M_PI);
+    wheel_l_ += (speed_.v - speed_.w * kHalfTrack) * kDt;
+    wheel_r_ += (speed_.v + speed_.w * kHalfTrack) * kDt;
     t_ += kDt;
   }
 
@@ -130,6 +144,7 @@ class RampRobot : public ServedRobot, public ServedWorld {
   Pose2 pose_;
   bool enabled_ = false;
   double last_command_ = 0;
+  double wheel_l_ = 0, wheel_r_ = 0;  // m of rim travel
   double v_max_ = 1.0, w_max_ = 1.7, accel_ = 0.3, decel_ = 0.3;
   int commands_ = 0;
 };

@@ -346,3 +346,40 @@ TEST(Firmware, RejectsNanAndBadParameters) {
   p.report_period = std::nan("");
   EXPECT_THROW(Firmware{p}, std::runtime_error);
 }
+
+TEST(Firmware, SetoResetsTheLatestReportToo) {
+  // SETO between two reports: the host reading report() at once sees the origin, not the pose of
+  // the last report (made up to 100 ms before).
+  Rig rig(base_params());
+  rig.fw.command(0, {0.3, 0});
+  rig.run_until(2.05);  // 50 ms after the report at 2.0 s
+  ASSERT_GT(rig.fw.report(rig.t()).odom.x, 0.2);
+  rig.fw.reset_odometry();
+  RobotReport r = rig.fw.report(rig.t());
+  EXPECT_EQ(r.odom.x, 0.0);
+  EXPECT_EQ(r.odom.y, 0.0);
+  EXPECT_EQ(r.odom.theta, 0.0);
+  // The next report counts from the origin: 50 ms of 0.3 m/s, 15 mm, give or take the SIP's mm.
+  rig.run_until(2.1);
+  EXPECT_NEAR(rig.fw.report(rig.t()).odom.x, 0.015, 0.002);
+}
+
+TEST(Firmware, EmergencyStopOverridesTheDeceleration) {
+  // From 0.3 m/s at TransDecel 0.3 m/s^2 a STOP takes 1 s and 0.15 m; an ESTOP drops the
+  // set-point at once and the PID brakes the wheels in a few of the plant's 60 ms time constants.
+  Rig rig(base_params());
+  rig.fw.command(0, {0.3, 0});
+  rig.run_until(2.0);
+  ASSERT_NEAR(rig.v_true(), 0.3, 0.003);
+  const double a0 = rig.left.angle;
+  rig.fw.emergency_stop();
+  rig.run_until(2.5);
+  EXPECT_NEAR(rig.v_true(), 0, 0.005);
+  const double travel = (rig.left.angle - a0) * rig.params.wheel_radius_left;
+  EXPECT_LT(travel, 0.05);  // a third of the 0.15 m the profile's deceleration would need
+  EXPECT_TRUE(rig.fw.report(rig.t()).motors_enabled);
+  // Commands after it drive again (the session decides when they are allowed).
+  rig.fw.command(2.5, {0.2, 0});
+  rig.run_until(4.5);
+  EXPECT_NEAR(rig.v_true(), 0.2, 0.003);
+}

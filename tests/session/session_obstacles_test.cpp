@@ -63,6 +63,10 @@ TEST(Obstacles, BadObstaclesNameTheKey) {
   EXPECT_NE(error({"world.obstacles.0.colour=red"}).find("unknown obstacle field"),
             std::string::npos);
   EXPECT_NE(error({"world.map=/nonexistent.map"}).find("world.map"), std::string::npos);
+  // 00 is not another name of 0: one obstacle, one key per field.
+  const std::string zero = error({"world.obstacles.0.shape=box", "world.obstacles.00.x=1"});
+  EXPECT_NE(zero.find("no leading zeros"), std::string::npos) << zero;
+  EXPECT_NE(zero.find("world.obstacles.00.x"), std::string::npos) << zero;
 }
 
 TEST(Obstacles, ARunIntoAWallLogsTheContactAndCountsOneCollision) {
@@ -99,7 +103,10 @@ TEST(Obstacles, ARunIntoAWallLogsTheContactAndCountsOneCollision) {
   EXPECT_LT(first_contact, 1.29 / 0.3 + 2.5);
   EXPECT_LT(max_x, 1.5 - 0.21 + 0.01);  // the wall holds: 1 cm of Bullet's contact slop
   const Metrics m = run.metrics();
-  EXPECT_GE(m.collisions, 1u);
+  // Exactly one: the reference runs on to 4 m, so the controller keeps pushing the bumper
+  // against the fixed wall from the first touch to the end; the contact never lifts (a 9 kg robot
+  // pressed at the PID's duty does not bounce off a static box), so there is one onset.
+  EXPECT_EQ(m.collisions, 1u);
   EXPECT_NE(metrics_to_json(m).find("\"collisions\": "), std::string::npos);
 }
 
