@@ -487,7 +487,7 @@ RobotProfile load_profile(const std::filesystem::path& file) {
   // without one gets PhysicsParams' defaults, the most accurate settings (1 kHz, cone friction,
   // caster joint motors), which every physics test passes at.
   std::optional<MapReader> physics;
-  if (top.has("physics")) physics = top.map("physics");
+  if (top.has("physics")) physics.emplace(top.map("physics"));
   top.finish();
   validate(p.firmware, name);
   if (physics) read_physics(*physics, p);  // after the firmware: its rate is checked against it

@@ -23,6 +23,11 @@
 namespace tracklab::arcos {
 namespace {
 
+// Runs the world for `seconds` of simulated time, whatever its physics rate (the profile's).
+void advance_for(ServedWorld& world, double seconds) {
+  for (long i = 0; i < std::lround(seconds / world.step_period()); ++i) world.advance();
+}
+
 constexpr double kDeg = std::numbers::pi / 180;
 
 RobotProfile profile() {
@@ -103,7 +108,7 @@ TEST(ServedWorld, SonarRangesMatchHandComputedDistances) {
   post.radius = 0.2;
   wo.obstacles.push_back(post);
   auto world = session::make_served_world(profile(), 1, "bullet", wo);
-  for (int i = 0; i < 200; ++i) world->advance();  // 0.2 s: the robot settles on its wheels
+  advance_for(*world, 0.2);  // 0.2 s: the robot settles on its wheels
   ServedRobot& r = world->robot(0);
   auto pose = r.true_pose();
   ASSERT_TRUE(pose);
@@ -205,7 +210,7 @@ TEST(ServedWorld, AriaMapLinesBecomeWallsAndDataPosts) {
   session::ServedWorldOptions wo;
   wo.obstacles = obs;
   auto world = session::make_served_world(profile(), 1, "bullet", wo);
-  for (int i = 0; i < 200; ++i) world->advance();
+  advance_for(*world, 0.2);
   EXPECT_NEAR(world->robot(0).sonar_range(3) * 1000, (2000 - 10 - 166) / std::cos(2.5 * kDeg),
               3);  // face at 2 m less half 20 mm
   // Bad lines name the file and line.
@@ -223,10 +228,10 @@ TEST(ServedWorld, OutWritesARunLogFromTheFirstConnection) {
   session::ServedWorldOptions wo;
   wo.out = dir.path();
   auto world = session::make_served_world(profile(), 1, "bullet", wo);
-  for (int i = 0; i < 500; ++i) world->advance();  // before any client: not logged
+  advance_for(*world, 0.5);  // before any client: not logged
   world->robot(0).connected();
   world->robot(0).command({0.2, 0});
-  for (int i = 0; i < 1000; ++i) world->advance();  // 1 s: rows at t = 0, 0.1, ..., 1.0
+  advance_for(*world, 1);  // 1 s: rows at t = 0, 0.1, ..., 1.0
   auto files = session::finish_served_world(*world);
   ASSERT_EQ(files.size(), 1u);
   std::ifstream in(dir.path() / "robot-0" / "log.csv");
@@ -331,10 +336,10 @@ TEST(ServedWorld, OutLogsOdometryInTheWorldFrameOfEachRobot) {
   wo.out = dir.path();
   wo.start = {1.0, 2.0, std::numbers::pi / 2};
   auto world = session::make_served_world(profile(), 2, "bullet", wo);
-  for (int i = 0; i < 200; ++i) world->advance();  // settled on the wheels
+  advance_for(*world, 0.2);  // settled on the wheels
   world->robot(1).connected();
   world->robot(1).command({0.2, 0});
-  for (int i = 0; i < 2000; ++i) world->advance();  // 2 s: 0.2 m north, heading +y
+  advance_for(*world, 2);  // 2 s: 0.2 m north, heading +y
   session::finish_served_world(*world);
   std::ifstream in(dir.path() / "robot-1" / "log.csv");
   std::string line;

@@ -208,10 +208,15 @@ TEST_F(Fixture, AccelerationSonarAndMalformedCommands) {
   send(command(cmd::kSonar, 1));
   out.clear();
   run(0.2);
-  bool saw_sonar_flag = false;
+  // FLAGS bits 1-4 say which sonar arrays fire; this robot has none (caps().sonars = 0), so
+  // SONAR 1 turns none on (a P3-DX with its two arrays shows 0x06: arcos_motion_test).
+  int reports = 0;
   for (const Packet& p : replies())
-    if (auto m = decode_motor_report(p)) saw_sonar_flag = (m->flags & 0x1E) == 0x1E;
-  EXPECT_TRUE(saw_sonar_flag);
+    if (auto m = decode_motor_report(p)) {
+      ++reports;
+      EXPECT_EQ(m->flags & 0x1E, 0) << m->flags;
+    }
+  EXPECT_GE(reports, 1);
   const auto before = s.counters().malformed;
   send(command(cmd::kHostBaud, 99));
   send(command(cmd::kStep, -1));
