@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 
+#include "tests/support/cli.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -16,9 +17,7 @@ using tracklab::test::TempDir;
 
 namespace {
 
-Result tracklab(const std::string& args) {
-  return run_command(TRACKLAB_EXE, args);
-}
+using tracklab::test::tracklab;  // in here: a global one would clash with namespace tracklab
 
 const std::string kSquare = (fs::path(TRACKLAB_SOURCE_DIR) / "worlds/paper-square.yaml").string();
 

@@ -10,6 +10,7 @@
 
 #include "controllers/tracklab/controller.h"
 #include "render/renderer.hpp"
+#include "tests/support/cli.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -21,9 +22,7 @@ using tracklab::test::TempDir;
 
 namespace {
 
-Result tracklab(const std::string& args) {
-  return run_command(TRACKLAB_EXE, args);
-}
+using tracklab::test::tracklab;  // in here: a global one would clash with namespace tracklab
 
 class CliEdges : public ::testing::Test {
  protected:

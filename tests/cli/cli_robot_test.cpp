@@ -7,6 +7,7 @@
 #include <string>
 
 #include "robot/profile.hpp"
+#include "tests/support/cli.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -18,9 +19,7 @@ using tracklab::test::TempDir;
 
 namespace {
 
-Result tracklab(const std::string& args) {
-  return run_command(TRACKLAB_EXE, args);
-}
+using tracklab::test::tracklab;  // in here: a global one would clash with namespace tracklab
 
 const fs::path kBurger = fs::path(TRACKLAB_SOURCE_DIR) / "robots/burger";
 

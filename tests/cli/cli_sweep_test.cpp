@@ -16,6 +16,7 @@
 #include <string>
 #include <thread>
 
+#include "tests/support/cli.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -27,9 +28,7 @@ using tracklab::test::TempDir;
 
 namespace {
 
-Result tracklab(const std::string& args, const std::string& prefix = "") {
-  return run_command(TRACKLAB_EXE, args, prefix);
-}
+using tracklab::test::tracklab;  // in here: a global one would clash with namespace tracklab
 
 std::size_t lines(const fs::path& f) {
   const std::string s = slurp(f);

@@ -18,6 +18,7 @@
 #include <string>
 #include <thread>
 
+#include "tests/support/cli.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -29,9 +30,7 @@ using tracklab::test::TempDir;
 
 namespace {
 
-Result tracklab(const std::string& args) {
-  return run_command(TRACKLAB_EXE, args);
-}
+using tracklab::test::tracklab;  // in here: a global one would clash with namespace tracklab
 
 // The number after `"key": ` following `after` in a metrics.json.
 double json_number(const std::string& text, const std::string& after, const std::string& key) {
