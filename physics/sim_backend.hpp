@@ -7,10 +7,10 @@
 #include <vector>
 
 #include "core/backend.hpp"
-#include "robot/profile.hpp"
 #include "physics/obstacles.hpp"
 #include "physics/sim_robot.hpp"
 #include "physics/world.hpp"
+#include "robot/profile.hpp"
 
 namespace tracklab {
 

@@ -75,8 +75,10 @@ TEST_F(ProfilePhysics, AProfileWithoutTheSectionGetsTheAccurateDefaults) {
   std::stringstream out;
   bool in_physics = false, dropped = false;
   for (std::string line; std::getline(in, line);) {
-    if (line.starts_with("physics:")) in_physics = dropped = true;
-    else if (in_physics && !line.starts_with(" ") && !line.empty()) in_physics = false;
+    if (line.starts_with("physics:"))
+      in_physics = dropped = true;
+    else if (in_physics && !line.starts_with(" ") && !line.empty())
+      in_physics = false;
     if (!in_physics) out << line << '\n';
   }
   ASSERT_TRUE(dropped);
