@@ -650,6 +650,8 @@ UrdfMultiBody::UrdfMultiBody(World& world, UrdfModel model, const MultiBodyOptio
         model_.joints[j].type == UrdfJoint::Type::Prismatic || !std::isfinite(v) || v < 0)
       fail(file, "armature for '" + name + "': needs a rotating joint and a finite value >= 0");
   }
+  // Checked before anything is allocated: a throw from here on would leak the btMultiBody.
+  im.link_contact = link_materials(model_, options, file);
 
   // Group links into bodies (parents come first in model_.links, so one pass suffices).
   for (size_t l = 0; l < nl; ++l) {
@@ -757,7 +759,6 @@ UrdfMultiBody::UrdfMultiBody(World& world, UrdfModel model, const MultiBodyOptio
   // Colliders: one compound per body holding its links' primitives, in the body's COM frame.
   std::vector<std::unique_ptr<btCompoundShape>> compounds(im.bodies.size());
   std::vector<std::vector<int>> child_links(im.bodies.size());  // compound child -> URDF link
-  im.link_contact = link_materials(model_, options, file);
   // The collider's table of child links and materials; flagged for the callback if any is set.
   auto attach_materials = [&im](btMultiBodyLinkCollider& col, const std::vector<int>& links) {
     auto m = std::make_unique<ColliderMaterial>();
