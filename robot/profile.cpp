@@ -490,8 +490,12 @@ RobotProfile load_profile(const std::filesystem::path& file) {
   if (top.has("physics")) physics.emplace(top.map("physics"));
   top.finish();
   validate(p.firmware, name);
-  if (physics) read_physics(*physics, p);  // after the firmware: its rate is checked against it
-  validate(p.physics, p.firmware, name);
+  // After the firmware: the physics rate is checked against its servo rate (read_physics checks
+  // a section it reads, naming the line; the defaults are checked here).
+  if (physics)
+    read_physics(*physics, p);
+  else
+    validate(p.physics, p.firmware, name);
   return p;
 }
 
