@@ -5,6 +5,7 @@ function(tracklab_add_gtests)
   get_filename_component(area ${CMAKE_CURRENT_SOURCE_DIR} NAME)
   foreach(name ${arg_TESTS})
     add_executable(${name} ${name}.cpp)
+    target_precompile_headers(${name} REUSE_FROM tracklab_test_pch)
     target_link_libraries(${name} PRIVATE ${arg_LIBS} tracklab_test_support GTest::gtest
                                           GTest::gtest_main)
     target_compile_definitions(${name} PRIVATE
@@ -22,6 +23,14 @@ endfunction()
 # Helpers every test may use (temporary folders); header-only, no tracklab layer.
 add_library(tracklab_test_support INTERFACE)
 target_include_directories(tracklab_test_support INTERFACE ${CMAKE_SOURCE_DIR})
+
+# GoogleTest's header and the standard headers most tests include, compiled once for all 70-odd
+# test programs instead of once each (about 2 s of every test's compile time, twice in CI).
+add_executable(tracklab_test_pch support/pch_main.cpp)
+target_link_libraries(tracklab_test_pch PRIVATE GTest::gtest)
+target_precompile_headers(tracklab_test_pch PRIVATE
+  <gtest/gtest.h> <cmath> <filesystem> <fstream> <numbers> <sstream> <stdexcept> <string>
+  <vector>)
 
 foreach(area core robot physics experiment controllers render hardware session cli)
   add_subdirectory(${area})
