@@ -279,6 +279,8 @@ SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOpti
   mb.friction = options.tyre_friction;
   mb.rolling_friction = options.rolling_friction;
   mb.joint_friction = options.joint_friction;
+  if (profile.physics.contact_threshold > 0)
+    mb.contact_threshold = profile.physics.contact_threshold;
   for (const auto& [link, c] : profile.contact)
     mb.link_contact[link] = {c.friction, c.rolling_friction, c.restitution, c.stiffness, c.damping};
   if (profile.physics.wheel_contact == "sphere") spheres_for_wheels(model);

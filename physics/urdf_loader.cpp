@@ -819,6 +819,7 @@ UrdfMultiBody::UrdfMultiBody(World& world, UrdfModel model, const MultiBodyOptio
     col->setRollingFriction(options.rolling_friction);
     col->setSpinningFriction(options.spinning_friction);
     col->setRestitution(0);
+    col->setContactProcessingThreshold(options.contact_threshold);
     attach_materials(*col, child_links[bi]);
     world_.bullet().addCollisionObject(col.get(), btBroadphaseProxy::DefaultFilter,
                                        btBroadphaseProxy::AllFilter);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -130,6 +131,8 @@ struct MultiBodyOptions {
   double rolling_friction = 0.0;    // m; see FloorParams
   double spinning_friction = 0.0;   // m
   double collision_margin = 0.001;  // m, Bullet's shape margin for boxes and cylinders
+  // m: manifold points farther apart than this get no solver rows; Bullet's default is all.
+  double contact_threshold = std::numeric_limits<double>::infinity();
   // Cylinders spinning about their own axis on a continuous or revolute joint are wheels: give
   // them a round tyre cross-section (margin = half width) so the contact stays in the mid-plane.
   bool round_tyres = true;

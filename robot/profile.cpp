@@ -244,6 +244,9 @@ const std::vector<NumberKey>& number_keys() {
                    1000, "sweeps per step"),
       TRACKLAB_KEY("physics", physics.solver_residual, "solver_residual", Range::non_negative, 0, 1,
                    "squared impulse residual"),
+      // A gap of 10 cm is no contact any step could close; 0 keeps Bullet's every-point rows.
+      TRACKLAB_KEY("physics", physics.contact_threshold, "contact_threshold", Range::non_negative,
+                   0, 0.1, "m"),
   };
   return keys;
 }
@@ -287,6 +290,8 @@ std::string physics_problem(const PhysicsParams& ph, const FirmwareParams& fw, s
     return key = "solver_iterations", "expected a whole number in [1, 1000]";
   if (!(ph.solver_residual >= 0) || !std::isfinite(ph.solver_residual))
     return key = "solver_residual", "expected a non-negative number";
+  if (!(ph.contact_threshold >= 0) || !std::isfinite(ph.contact_threshold))
+    return key = "contact_threshold", "expected a non-negative number (m)";
   for (const std::string& why :
        {one_of(ph.wheel_contact, "wheel_contact", {"cylinder", "sphere"}),
         one_of(ph.friction, "friction", {"cone", "box", "single"}),

@@ -68,6 +68,8 @@ struct PhysicsParams {
   double rate = 1000;             // Hz, physics steps per second; at least servo_rate
   double solver_iterations = 10;  // sequential-impulse sweeps per step, a whole number >= 1
   double solver_residual = 0;     // stop sweeping below this squared residual (0: never early)
+  // m: contact points farther apart than this get no solver rows (0: every point, Bullet's way)
+  double contact_threshold = 0;
   std::string wheel_contact = "cylinder";  // drive and caster wheels: cylinder | sphere
   std::string friction = "cone";           // cone | box (two directions) | single (one direction)
   std::string caster_friction = "motor";   // motor (a joint-motor row) | torque (explicit)

@@ -6,6 +6,7 @@ function(tracklab_add_gtests)
   foreach(name ${arg_TESTS})
     add_executable(${name} ${name}.cpp)
     target_precompile_headers(${name} REUSE_FROM tracklab_test_pch)
+    target_compile_options(${name} PRIVATE ${TRACKLAB_TEST_PCH_FLAGS})
     target_link_libraries(${name} PRIVATE ${arg_LIBS} tracklab_test_support GTest::gtest
                                           GTest::gtest_main)
     target_compile_definitions(${name} PRIVATE
@@ -26,7 +27,13 @@ target_include_directories(tracklab_test_support INTERFACE ${CMAKE_SOURCE_DIR})
 
 # GoogleTest's header and the standard headers most tests include, compiled once for all 70-odd
 # test programs instead of once each (about 2 s of every test's compile time, twice in CI).
+# GCC 12's false positives on std::string's inlined memcpy (-Warray-bounds, -Wstringop-overflow,
+# -Wstringop-overread at -O2) come back once <bits/char_traits.h> comes from a PCH, where it no
+# longer counts as a system header (the same files compile clean without the PCH), so they are
+# off for the test programs only; the libraries and the program keep them.
+set(TRACKLAB_TEST_PCH_FLAGS -Wno-array-bounds -Wno-stringop-overflow -Wno-stringop-overread)
 add_executable(tracklab_test_pch support/pch_main.cpp)
+target_compile_options(tracklab_test_pch PRIVATE ${TRACKLAB_TEST_PCH_FLAGS})
 target_link_libraries(tracklab_test_pch PRIVATE GTest::gtest)
 target_precompile_headers(tracklab_test_pch PRIVATE
   <gtest/gtest.h> <cmath> <filesystem> <fstream> <numbers> <sstream> <stdexcept> <string>

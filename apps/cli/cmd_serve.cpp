@@ -130,10 +130,12 @@ void add_serve_command(CLI::App& app) {
     so.idle_timeout = o->idle_timeout;
     so.lockstep = o->lockstep;
     arcos::Server server(*world, so);
-    for (int i = 0; i < o->robots; ++i) server.listen_tcp(i, host, port == 0 ? 0 : port + i);
+    // The handlers go in before the ports are announced: a client or a script that signals
+    // serve as soon as it reads "listening on" gets the orderly stop, not the default exit.
     std::atomic<bool> g_stop{false};
     const Interrupts interrupts;
     const std::stop_callback on_interrupt(interrupts.token(), [&] { g_stop = true; });
+    for (int i = 0; i < o->robots; ++i) server.listen_tcp(i, host, port == 0 ? 0 : port + i);
     std::fprintf(stderr, "serve: %d robot(s), speed %gx%s, profile %s; Ctrl-C stops\n", o->robots,
                  o->speed, o->lockstep ? " (lockstep)" : "", profile_path.c_str());
     if (o->duration > 0) {

@@ -554,6 +554,31 @@ std::vector<Config> configs() {
          p.friction = "box";
          p.solver_iterations = 5;
        }},
+      // Lifted manifold points without rows (contact_threshold), from the 200 Hz combinations.
+      {"ct200boxthr",
+       [](PhysicsParams& p) {
+         p = PhysicsParams{};
+         p.caster_friction = "torque";
+         p.rate = 200;
+         p.friction = "box";
+         p.contact_threshold = 1e-5;
+       }},
+      {"ct200boxthr5",
+       [](PhysicsParams& p) {
+         p = PhysicsParams{};
+         p.caster_friction = "torque";
+         p.rate = 200;
+         p.friction = "box";
+         p.contact_threshold = 1e-5;
+         p.solver_iterations = 5;
+       }},
+      {"ct200conethr",
+       [](PhysicsParams& p) {
+         p = PhysicsParams{};
+         p.caster_friction = "torque";
+         p.rate = 200;
+         p.contact_threshold = 1e-5;
+       }},
       {"profile", [](PhysicsParams&) {}},  // whatever robots/pioneer3dx/profile.yaml chose
   };
 }

@@ -83,6 +83,12 @@ physics:
                               #   fails at 1 kHz with the cone (drift 22 mm)
   solver_residual: 0.0        # stop sweeping early below this squared residual; 0: all sweeps
                               #   (1e-8 saves ~3 % at 1 kHz: not worth the changed figures)
+  contact_threshold: 1.0e-5   # m; contact points farther from the floor get no solver rows
+                              #   (0: every point, Bullet's default). A rolling tyre leaves old
+                              #   points behind in its manifold, rising away from the floor: at
+                              #   200 Hz the caster wheel carries up to 3 of them, 0.03-0.6 mm up.
+                              #   They move away, so their rows never act; the live contact sits
+                              #   within 1e-6 m. Same figures; 18 % less CPU at 200 Hz, none at 400
   wheel_contact: cylinder     # cylinder | sphere: the same single point per round tyre on this
                               #   floor; collision is ~3 % of the cost, so sphere saves nothing
   friction: box               # box (two directions, solved apart) | cone (together) | single;

@@ -180,7 +180,7 @@ TEST_F(RobotVariation, EveryProfileNumberIsAScenarioKey) {
   // servo_rate and report_period must stay a whole number apart.
   const std::vector<std::string> keys = profile_number_keys();
   ASSERT_EQ(keys.size(),
-            41u);  // motor 8, firmware 24, models 2 x 3, physics 3 (robots/pioneer3dx/profile.yaml)
+            42u);  // motor 8, firmware 24, models 2 x 3, physics 4 (robots/pioneer3dx/profile.yaml)
   const std::map<std::string, std::string> partner = {
       {"firmware.max_duty", "firmware.stall_duty"},
       {"firmware.trans_vel_top", "firmware.trans_vel_max"},

@@ -8,6 +8,9 @@
 #include <stdexcept>
 #include <vector>
 
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <btBulletDynamicsCommon.h>
+
 #include "core/angle.hpp"
 #include "physics/sim_backend.hpp"
 #include "physics/world.hpp"
@@ -206,6 +209,47 @@ TEST(SimPhysicsDrive, TwoRunsAreBitIdentical) {
   ASSERT_EQ(a.size(), b.size());
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
   EXPECT_GT(std::abs(a[a.size() - 9]), 0.01);  // it did move
+}
+
+// physics.contact_threshold: a rolling tyre leaves its old contact points in Bullet's manifold,
+// rising away from the floor, each with its own solver rows. On a flat floor each round tyre
+// touches at one point, so with the threshold the solver sees exactly one point per wheel (two
+// drive wheels and the caster's) once the threshold (10 um) is below the first left-behind
+// point's rise (the caster wheel rolls 1.5 mm per step at 0.3 m/s and 200 Hz, past its
+// manifold's 1.1 mm matching distance: s^2 / 2r = 30 um) and above the live contact's gap
+// (within 1 um); without it the old points pile up. A point moving
+// away from the floor never takes an impulse, so dropping its rows must not move the robot: the
+// two runs agree within 1 mm after 20 s of driving (the drift test allows 20 mm over 10 m).
+TEST(SimPhysicsDrive, LiftedContactPointsGetNoSolverRows) {
+  auto run = [](double threshold, int& most_points) {
+    RobotProfile p = pioneer();
+    p.physics.rate = 200;
+    p.physics.contact_threshold = threshold;
+    SimBackend sim(p);
+    most_points = 0;
+    for (int k = 0; k < 200; ++k) {
+      sim.write({k % 40 < 20 ? 0.3 : 0.15, k % 60 < 30 ? 0.3 : -0.3});
+      sim.advance(0.1);
+      btDispatcher* d = sim.world().bullet().getDispatcher();
+      int points = 0;
+      for (int i = 0; i < d->getNumManifolds(); ++i) {
+        const btPersistentManifold* m = d->getManifoldByIndexInternal(i);
+        for (int c = 0; c < m->getNumContacts(); ++c)
+          points += m->getContactPoint(c).getDistance() <= m->getContactProcessingThreshold();
+      }
+      most_points = std::max(most_points, points);
+    }
+    return sim.pose();
+  };
+  int with = 0, without = 0;
+  const Pose2 a = run(1e-5, with);
+  const Pose2 b = run(0, without);
+  EXPECT_EQ(with, 3);
+  EXPECT_GT(without, 3);
+  EXPECT_GT(std::hypot(a.x, a.y), 2.0);  // it drove
+  EXPECT_NEAR(a.x, b.x, 1e-3);
+  EXPECT_NEAR(a.y, b.y, 1e-3);
+  EXPECT_NEAR(a.theta, b.theta, 1e-3);
 }
 
 using test::expect_error;

@@ -114,6 +114,8 @@ TEST_F(ProfilePhysics, RefusesBadSolverSettings) {
   expect_error("solver_iterations", "2.5", {"whole number"});
   expect_error("solver_iterations", "0", {"positive"});
   expect_error("solver_residual", "-1", {"non-negative"});
+  expect_error("contact_threshold", "-0.001", {"non-negative"});
+  expect_error("contact_threshold", "0.5", {"plausible range", "m"});
 }
 
 TEST_F(ProfilePhysics, OverridesAreChecked) {
