@@ -259,7 +259,9 @@ WheelDuty Firmware::servo(double t, const EncoderCounts& counts) {
     s.left.report_ticks = s.left.ticks;
     s.right.report_ticks = s.right.ticks;
     r.twist.v = 0.5 * (r.v_left + r.v_right);
-    r.twist.w = (r.v_right - r.v_left) / p.wheel_separation;
+    // The SIP carries w itself (ROTVEL, 0.1 deg/s) and a client reads that, not (R - L) / b: the
+    // report says what the wire can, or a served run reads another w than the direct one.
+    r.twist.w = sip::quantise((r.v_right - r.v_left) / p.wheel_separation, sip::rot_speed_step);
     r.battery = sip::quantise(s.battery, sip::battery_step);
     r.stall_left = s.left.stalled;
     r.stall_right = s.right.stalled;

@@ -17,6 +17,7 @@ namespace sip {
 inline constexpr double position_step = 0.001;                     // m: XPOS/YPOS in mm
 inline constexpr double angle_step = 2 * std::numbers::pi / 4096;  // rad: THPOS units
 inline constexpr double speed_step = 0.001;                        // m/s: LVEL/RVEL in mm/s
+inline constexpr double rot_speed_step = std::numbers::pi / 1800;  // rad/s: ROTVEL in 0.1 deg/s
 inline constexpr double battery_step = 0.1;                        // V: BATTERY in 0.1 V
 double quantise(double value, double step);                        // nearest multiple of step
 double quantise_angle(double theta);  // to angle_step, wrapped to (-pi, pi]
@@ -60,7 +61,8 @@ class Firmware {
 
   // The latest motor report sent by time t (one per report_period, counted in servo periods;
   // its t is when it was produced): odometry quantised as the SIP is, wheel speeds from the tick
-  // differences over the last report window, body v = (L+R)/2 and w = (R-L)/separation.
+  // differences over the last report window, body v = (L+R)/2 and w = (R-L)/separation (to
+  // ROTVEL's 0.1 deg/s).
   RobotReport report(double t) const;
 
   const FirmwareParams& params() const { return params_; }

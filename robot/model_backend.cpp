@@ -209,6 +209,7 @@ RobotReport ModelBackend::make_report(double window) const {
   if (options_.quantise || window > 0) {  // what the firmware reports: speeds from the wheels
     r.twist.v = 0.5 * (r.v_left + r.v_right);
     r.twist.w = (r.v_right - r.v_left) / fw_.wheel_separation;
+    if (options_.quantise) r.twist.w = sip::quantise(r.twist.w, sip::rot_speed_step);  // ROTVEL
   } else {
     r.twist = {v_.output(), w_.output()};
   }

@@ -14,7 +14,7 @@
 //   accel_limits   the firmware's acceleration limits on the speeds (trans/rot accel and decel)
 //   report         the motor report every firmware.report_period: pose sampled then, speeds the
 //                  mean wheel speeds over the last report window, as encoder differences are
-//   quantise       the SIP's resolution: 1 mm, 2 pi/4096 rad, 1 mm/s wheel speeds
+//   quantise       the SIP's resolution: 1 mm, 2 pi/4096 rad, 1 mm/s wheel speeds, 0.1 deg/s w
 //   odometry_noise each wheel's travel error, normal with a standard deviation of
 //                  odometry_noise * sqrt(distance) (variance grows with distance), seeded
 #pragma once
@@ -32,7 +32,7 @@ namespace tracklab {
 struct ModelOptions {
   bool accel_limits = false;  // speeds change no faster than the firmware's accel/decel
   bool report = false;        // the 100 ms motor report: sampled pose, window-mean speeds
-  bool quantise = false;      // the SIP's 1 mm, 2 pi/4096 rad and 1 mm/s steps
+  bool quantise = false;      // the SIP's 1 mm, 2 pi/4096 rad, 1 mm/s and 0.1 deg/s steps
   double odometry_noise = 0;  // sqrt(m): wheel-travel error per sqrt(m) travelled, 1 sigma
   std::uint64_t seed = 1;     // the odometry noise's seed
   double step = 0.01;         // s, the backend's step

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/obstacle.hpp"
+#include "experiment/scenario.hpp"
 #include "hardware/arcos/served_robot.hpp"
 #include "robot/profile.hpp"
 
@@ -15,7 +16,10 @@ namespace tracklab::session {
 
 // The served world's contents (Bullet only): floor, obstacles, where the first robot starts.
 struct ServedWorldOptions {
-  double floor_friction = 0.9;  // Coulomb coefficient, as physics FloorParams' default
+  // Coulomb coefficient: a scenario's default world.floor_friction, so that `serve` without
+  // --world stands the robot on the floor `tracklab run` does (FloorParams' 0.9 made the two
+  // differ from the first friction row that reached its bound).
+  double floor_friction = Scenario::World{}.floor_friction;
   std::vector<Obstacle> obstacles;
   Pose2 start;  // robot i starts 3 m further along y than robot i-1
   // `serve --out DIR`: DIR/robot-<i>/log.csv, a run's columns once per report period, from the

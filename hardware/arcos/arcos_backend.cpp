@@ -224,10 +224,12 @@ void ArcosBackend::handshake() {
   if (opt_.reset_odometry) send(command(cmd::kSetO));
   send(command(cmd::kVel, 0));
   send(command(cmd::kRVel, 0));
-  if (opt_.lockstep) send(command(cmd::kStep, 3));  // the three reports awaited below
-  // Skip the reports produced before SETO took effect; fail if none come at all.
+  // Lockstep: STEP 0 asks for this instant's report (the world has not moved since OPEN, so it
+  // is already SETO's) and the run starts where the robot was placed, as a direct simulation
+  // does. Otherwise skip the reports produced before SETO took effect; fail if none come at all.
+  if (opt_.lockstep) send(command(cmd::kStep, 0));
   have_pos_ = false;
-  for (int i = 0; i < 2; ++i) {
+  for (int i = 0; i < (opt_.lockstep ? 0 : 2); ++i) {
     auto deadline = clock::now() + seconds(opt_.report_timeout);
     for (;;) {
       auto p = receive(deadline);

@@ -30,7 +30,8 @@ inline constexpr std::uint8_t kPulse = 0, kSync0 = 0, kOpen = 1, kSync1 = 1, kCl
 // SONAR_CYCLE (ms per disc), and ones it accepts without modelling (see server.cpp).
 inline constexpr std::uint8_t kPolling = 3, kBumpStall = 44, kSonarCycle = 48;
 // tracklab's extension, not ARCOS: STEP n lets a `serve --lockstep` world advance n more report
-// cycles. An ARCOS robot ignores the unknown ID, so a client may send it to any robot.
+// cycles; STEP 0 in an open session sends the present instant's report at once (a lockstep
+// client's t = 0). An ARCOS robot ignores the unknown ID, so a client may send it to any robot.
 inline constexpr std::uint8_t kStep = 200;
 }  // namespace cmd
 

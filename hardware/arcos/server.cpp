@@ -380,6 +380,17 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
       }
       if (!lockstep_ && log_) log_("lockstep: the world waits for this client's STEP");
       lockstep_ = true;
+      if (a.value == 0 && state_ == State::kOpen) {
+        // STEP 0 when open: this instant's report, at once, without a step. The world has been
+        // held since OPEN, so ENABLE, SETO and VEL/RVEL sent since have all taken effect: the
+        // client's t = 0 is the instant it opened, where the direct simulation's is too. (Three
+        // report cycles awaited here started the served run 0.3 s after the robot was placed and
+        // the direct one at once, while the contacts still settle by micrometres: v 0.027
+        // against 0.028 m/s at t = 0.2 s at a 200 Hz physics step.)
+        ++granted_;
+        send_report(t, out);
+        break;
+      }
       granted_ += static_cast<std::uint64_t>(a.value);
       break;
     case cmd::kSetRvDir:

@@ -94,7 +94,10 @@ inline std::int16_t rotvel_to_wire(double rad_per_s) {
   return static_cast<std::int16_t>(saturate(rad_to_deg(rad_per_s) * 10, -32767, 32767));
 }
 inline double rotvel_from_wire(std::int16_t tenth_deg) {
-  return deg_to_rad(tenth_deg * 0.1);
+  // tenth_deg x (pi / 1800), not deg_to_rad(tenth_deg * 0.1): bit for bit the value the firmware
+  // model (robot/firmware.hpp, sip::rot_speed_step) reports, so a served run reads what a
+  // direct one does.
+  return tenth_deg * (std::numbers::pi / 1800);
 }
 
 // Wheel speeds (LVEL/RVEL), mm/s.

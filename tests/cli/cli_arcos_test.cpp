@@ -102,22 +102,44 @@ bool carried_exactly(const std::string& row) {
 
 const std::string kCommon = " --controller lacr --trajectory square --no-plots --out ";
 
-// Runs lacr on the square through `serve --lockstep` into dir/name; the exit code of the run.
-int arcos_run(const fs::path& dir, const std::string& name, std::string* serve_output = nullptr) {
+// Runs lacr on the square through `serve --lockstep [serve_extra]` into dir/name, with run_extra
+// on the run's command line; the exit code of the run.
+int arcos_run(const fs::path& dir, const std::string& name, std::string* serve_output = nullptr,
+              const std::vector<std::string>& serve_extra = {}, const std::string& run_extra = "") {
   // --speed caps the pace only: in lockstep the world waits for the client, whatever the pace.
-  Serve serve({"--listen", "127.0.0.1:0", "--lockstep", "--speed", "1000", "--duration", "300"});
+  std::vector<std::string> args{"--listen", "127.0.0.1:0", "--lockstep", "--speed",
+                                "1000",     "--duration",  "300"};
+  args.insert(args.end(), serve_extra.begin(), serve_extra.end());
+  Serve serve(args);
   const auto ports = serve.ports(1);
   if (ports.empty()) {
     ADD_FAILURE() << "serve printed no port:\n" << serve.output();
     return -1;
   }
-  const auto r =
-      run_command(TRACKLAB_EXE, "run --backend arcos --lockstep --connect 127.0.0.1:" +
-                                    std::to_string(ports[0]) + kCommon + (dir / name).string());
+  const auto r = run_command(TRACKLAB_EXE, "run --backend arcos --lockstep --connect 127.0.0.1:" +
+                                               std::to_string(ports[0]) + run_extra + kCommon +
+                                               (dir / name).string());
   EXPECT_EQ(serve.signal_and_wait(SIGINT), 0) << serve.output();
   if (serve_output) *serve_output = serve.output();
   if (r.rc != 0) ADD_FAILURE() << r.output;
   return r.rc;
+}
+
+// The served log against the direct one: the same number of rows, and the first 12 columns
+// identical until the first command VEL or RVEL cannot carry exactly and for two more periods
+// (the profile's command latency delays its effect). Returns that row's index.
+std::size_t expect_identical_prefix(const std::string& arcos_log, const std::string& sim_log) {
+  const auto sim_rows = rows(sim_log);
+  const auto arcos_rows = rows(arcos_log);
+  EXPECT_EQ(arcos_rows.size(), sim_rows.size());
+  std::size_t first_rounded = 0;
+  while (first_rounded < sim_rows.size() && carried_exactly(sim_rows[first_rounded]))
+    ++first_rounded;
+  EXPECT_LT(first_rounded + 2, std::min(sim_rows.size(), arcos_rows.size()));
+  for (std::size_t k = 0;
+       k <= first_rounded + 2 && k < std::min(sim_rows.size(), arcos_rows.size()); ++k)
+    EXPECT_EQ(head_columns(arcos_rows[k], 12), head_columns(sim_rows[k], 12)) << "row " << k;
+  return first_rounded;
 }
 
 TEST(Arcos, LockstepSquareThroughTheServerMatchesTheDirectSimulation) {
@@ -142,19 +164,13 @@ TEST(Arcos, LockstepSquareThroughTheServerMatchesTheDirectSimulation) {
   EXPECT_EQ(slurp(dir / "again/log.csv"), log);
 
   // Exactly aligned: the served world applies each command at the simulated instant of the
-  // report it answers, as the direct run does, and the direct run's reports are quantised as a
-  // SIP is (mm, 2 pi/4096 rad, mm/s). So the two logs are identical, column for column, until
-  // the first command that VEL (whole mm/s) or RVEL (whole deg/s) cannot carry exactly, and for
-  // two more periods after it: the profile's command latency (0.22 s, 0.32 s) delays its effect.
-  const auto sim_rows = rows(slurp(dir / "sim/log.csv"));
-  const auto arcos_rows = rows(log);
-  ASSERT_EQ(arcos_rows.size(), sim_rows.size());
-  std::size_t first_rounded = 0;
-  while (first_rounded < sim_rows.size() && carried_exactly(sim_rows[first_rounded]))
-    ++first_rounded;
-  ASSERT_LT(first_rounded + 2, sim_rows.size());
-  for (std::size_t k = 0; k <= first_rounded + 2; ++k)
-    EXPECT_EQ(head_columns(arcos_rows[k], 12), head_columns(sim_rows[k], 12)) << "row " << k;
+  // report it answers, as the direct run does; the client's t = 0 is the instant it opened
+  // (STEP 0), where the robot was placed, as the direct run's; the floor is the same (the
+  // scenario's default); and the direct run's reports are quantised as a SIP is (mm,
+  // 2 pi/4096 rad, mm/s, ROTVEL's 0.1 deg/s). So the two logs are identical, column for column,
+  // until the first command that VEL (whole mm/s) or RVEL (whole deg/s) cannot carry exactly,
+  // and for two more periods after it: the profile's command latency delays its effect.
+  expect_identical_prefix(log, slurp(dir / "sim/log.csv"));
 
   // After that the protocol's rounding is a perturbation of half a quantum per command, and
   // lacr's closed loop spreads it (its inner loop differentiates the 1 mm/s speed reports; one
@@ -188,6 +204,34 @@ TEST(Arcos, LockstepSquareThroughTheServerMatchesTheDirectSimulation) {
     EXPECT_GT(spread[i], 0) << names[i];  // a perturbation that changes nothing tests nothing
     EXPECT_LE(diff, 2 * spread[i]) << names[i];
   }
+}
+
+// The same at a 200 Hz physics step (one step per servo tick), where the served run used to leave
+// the direct one at row 2 (v 0.027 against 0.028 m/s: its run started 0.3 s after the robot was
+// placed, on a 0.9 floor against run's 0.8). 5 s of the square: the prefix ends at row 13.
+TEST(Arcos, LockstepMatchesTheDirectSimulationAt200Hz) {
+  const TempDir tmp("tracklab_arcos200");
+  const fs::path dir = tmp.path();
+  // The profile at 200 Hz, its URDF by absolute path (the copy lives in the temp folder).
+  const fs::path src = fs::path(TRACKLAB_SOURCE_DIR) / "robots/pioneer3dx";
+  std::string text = slurp(src / "profile.yaml");
+  const std::string before = text;
+  text = std::regex_replace(text, std::regex("\n  rate: [0-9.]+"), "\n  rate: 200.0");
+  text = std::regex_replace(text, std::regex("\nurdf: *([^ #\n]+)"),
+                            "\nurdf: " + src.string() + "/$1");
+  ASSERT_EQ(before.find("\n  rate: 200.0"), std::string::npos);
+  ASSERT_NE(text.find("\n  rate: 200.0"), std::string::npos);
+  ASSERT_NE(text, before);
+  const fs::path profile = dir / "p200.yaml";
+  std::ofstream(profile) << text;
+  const std::string duration = " --duration 5";
+  ASSERT_EQ(arcos_run(dir, "arcos", nullptr, {"--profile", profile.string()}, duration), 0);
+  ASSERT_EQ(run_command(TRACKLAB_EXE, "run --set robot.profile=" + profile.string() + duration +
+                                          kCommon + (dir / "sim").string())
+                .rc,
+            0);
+  // lacr asks for the 1 m/s limit, carried exactly, until row 11: rows 0-13 are compared.
+  EXPECT_GE(expect_identical_prefix(slurp(dir / "arcos/log.csv"), slurp(dir / "sim/log.csv")), 10u);
 }
 
 // serve prints the port the kernel gave it, closes a silent client after --handshake-timeout,

@@ -12,11 +12,14 @@
 #include <sstream>
 #include <thread>
 
+#include "experiment/scenario.hpp"
 #include "experiment/tracking_run.hpp"
 #include "hardware/arcos/arcos_backend.hpp"
 #include "hardware/arcos/server.hpp"
+#include "hardware/arcos/units.hpp"
 #include "physics/obstacles.hpp"
 #include "robot/profile.hpp"
+#include "session/backends.hpp"
 #include "session/served_world.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -364,6 +367,87 @@ TEST(ServedWorld, OutLogsOdometryInTheWorldFrameOfEachRobot) {
   EXPECT_NEAR(rows.front()[3], 1.0, 0.005);
   EXPECT_NEAR(rows.front()[4], 5.0, 0.005);
   EXPECT_GT(rows.back()[4], 5.0 + 0.15);  // drove +y, the start's heading
+}
+
+// The lockstep served run is the direct simulation itself, at every physics rate the profile
+// allows, when every command is one VEL (whole mm/s) and RVEL (whole deg/s) carry exactly: the
+// same reports each period, bit for bit, and the same true pose at the end. Three things broke
+// this at 200 Hz (and 500 Hz) and hid behind the SIP's rounding at 400 and 1000 Hz: the client's
+// t = 0 was three report cycles after the robot was placed (the direct run's is at once), the
+// served floor was FloorParams' 0.9 where `tracklab run`'s is the scenario's 0.8, and the SIP's w
+// is ROTVEL's 0.1 deg/s where the direct report's was (R - L) / b unrounded.
+TEST(ServedWorld, LockstepRunIsTheDirectSimulationAtEveryPhysicsRate) {
+  // 4 s: a straight, a left arc, a right arc; the turns make the wheels' speeds differ.
+  auto command = [](int k) {
+    const int mm = k < 10 ? 300 : k < 25 ? 200 : 250, deg = k < 10 ? 0 : k < 25 ? 30 : -20;
+    return Twist2{units::mm_to_m(mm), units::deg_to_rad(deg)};  // what the server decodes
+  };
+  constexpr int kPeriods = 40;
+  const double profile_rate = profile().physics.rate;
+  for (double rate : {profile_rate, 200.0, 500.0, 1000.0}) {
+    SCOPED_TRACE("physics rate " + std::to_string(rate) + " Hz");
+    // `tracklab run`'s defaults and the served world's, from the same profile.
+    const Scenario sc = load_scenario("", {"robot.profile=" + std::string(TRACKLAB_SOURCE_DIR) +
+                                               "/robots/pioneer3dx/profile.yaml",
+                                           "robot.physics.rate=" + std::to_string(rate)});
+    auto direct = session::make_backend(sc, {}, {});
+    std::vector<RobotReport> want;
+    for (int k = 0; k < kPeriods; ++k) {
+      want.push_back(direct->read());
+      direct->write(command(k));
+      direct->advance(0.1);
+    }
+    want.push_back(direct->read());
+
+    auto world = session::make_served_world(load_robot_profile(sc), 1, "bullet");
+    ServerOptions so;
+    so.speed = 1000;  // a cap only: in lockstep the world waits for the client
+    so.lockstep = true;
+    so.log = [](const std::string&) {};
+    Server server(*world, so);
+    const int port = server.listen_tcp(0, "127.0.0.1", 0);
+    std::atomic<bool> quit{false};
+    std::thread th([&] { server.run(quit); });
+    std::vector<RobotReport> got;
+    {
+      ArcosOptions o;
+      o.connect = "127.0.0.1:" + std::to_string(port);
+      o.lockstep = true;
+      o.print = [](const std::string&) {};
+      ArcosBackend b(o);
+      for (int k = 0; k < kPeriods; ++k) {
+        got.push_back(b.read());
+        b.write(command(k));
+        b.advance(0.1);
+      }
+      got.push_back(b.read());
+    }
+    quit = true;
+    th.join();
+
+    ASSERT_EQ(got.size(), want.size());
+    bool turned = false;
+    for (std::size_t k = 0; k < got.size(); ++k) {
+      SCOPED_TRACE("period " + std::to_string(k));
+      EXPECT_EQ(got[k].odom.x, want[k].odom.x);
+      EXPECT_EQ(got[k].odom.y, want[k].odom.y);
+      EXPECT_EQ(got[k].odom.theta, want[k].odom.theta);
+      EXPECT_EQ(got[k].v_left, want[k].v_left);
+      EXPECT_EQ(got[k].v_right, want[k].v_right);
+      EXPECT_EQ(got[k].twist.v, want[k].twist.v);
+      EXPECT_EQ(got[k].twist.w, want[k].twist.w);
+      turned = turned || want[k].v_left != want[k].v_right;
+    }
+    EXPECT_TRUE(turned);  // the wheels' speeds differed: w was compared where it is not 0
+    // The truth too, where the world stopped with the client (held: no open lockstep session).
+    const auto truth = world->robot(0).true_pose();
+    ASSERT_TRUE(truth);
+    const Pose2 p = direct->ground_truth()->pose();
+    EXPECT_EQ(truth->x, p.x);
+    EXPECT_EQ(truth->y, p.y);
+    EXPECT_EQ(truth->theta, p.theta);
+    EXPECT_GT(p.x, 0.5);  // it drove: 10 periods at up to 0.3 m/s, then the arcs
+  }
 }
 
 }  // namespace

@@ -445,6 +445,41 @@ TEST(ArcosLockstep, SessionHoldsTheWorldUntilItsReportsAreAskedFor) {
   EXPECT_EQ(l.counters().reports, 2u);
 }
 
+// STEP 0 in an open lockstep session: the report of this instant, at once, without a step (a
+// lockstep client's t = 0 is where the robot was placed, as a direct simulation's is). It counts
+// as asked for, so the world stays held and a later STEP 1 still runs one full cycle.
+TEST(ArcosLockstep, StepZeroWhenOpenSendsThisInstantsReportAtOnce) {
+  testing::RampRobot robot;
+  Session l(robot, Identity{}, false, nullptr);
+  l.allow_lockstep(true);
+  Bytes out;
+  for (std::uint8_t sync = 0; sync < 3; ++sync) l.receive(command(sync), 0, out);
+  l.receive(command(cmd::kStep, 0), 0, out);  // before OPEN: lockstep on, nothing to report
+  l.receive(command(cmd::kOpen), 0, out);
+  out.clear();
+  l.receive(command(cmd::kStep, 0), 0, out);
+  EXPECT_EQ(l.counters().reports, 1u);
+  EXPECT_TRUE(l.holds_world());
+  Receiver rx;
+  rx.feed(out);
+  auto p = rx.next();
+  ASSERT_TRUE(p);
+  auto m = decode_motor_report(*p);
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->x, 0);  // the robot where it started: nothing has moved
+  EXPECT_EQ(m->vel_left, 0);
+  EXPECT_FALSE(rx.next());  // one packet
+  l.receive(command(cmd::kStep, 1), 0, out);
+  int steps = 0;
+  while (!l.holds_world() && steps < 1000) {
+    robot.advance();
+    l.tick(robot.time(), out);
+    ++steps;
+  }
+  EXPECT_EQ(steps, 10);  // one 0.1 s report at 0.01 s a step
+  EXPECT_EQ(l.counters().reports, 2u);
+}
+
 // In lockstep the report sequence is a function of the commands alone: VEL 300 at a report,
 // 0.3 m/s^2 from there, so report k after it says 30 k mm/s exactly, at any pace and load.
 std::vector<MotorReport> lockstep_run(double speed) {

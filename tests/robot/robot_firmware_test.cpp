@@ -269,6 +269,24 @@ TEST(Firmware, ReportQuantisesLikeTheSip) {
   EXPECT_EQ(r.v_left, 0.0);             // no ticks in the second window
 }
 
+// The SIP carries w as ROTVEL in 0.1 deg/s, and a client reads that: the report gives w on that
+// grid, so a direct run sees the w a served one does. The right wheel 13 ticks (0.104 mm at
+// 125040 ticks/m) in one report window, the left still: 1 mm/s against 0, (R - L) / b =
+// 0.001 / 0.33 = 0.00303 rad/s = 0.174 deg/s, which ROTVEL carries as 0.2 deg/s.
+TEST(Firmware, ReportGivesWToRotvelsTenthOfADegree) {
+  FirmwareParams p = base_params();
+  ASSERT_DOUBLE_EQ(p.wheel_separation, 0.33);
+  Firmware fw(p);
+  const int per_report = static_cast<int>(std::llround(p.report_period * p.servo_rate));
+  for (int i = 1; i <= per_report; ++i)
+    fw.servo(i * fw.servo_period(), {0, i == per_report ? 13 : 0});
+  const RobotReport r = fw.report(p.report_period);
+  EXPECT_EQ(r.v_left, 0);
+  EXPECT_NEAR(r.v_right, 0.001, 1e-15);
+  EXPECT_NEAR(r.twist.w, 0.2 * kPi / 180, 1e-15);
+  EXPECT_NEAR(sip::quantise(-0.0013, sip::rot_speed_step), -0.1 * kPi / 180, 1e-15);
+}
+
 TEST(Firmware, StallFlagWhenTheWheelIsHeld) {
   FirmwareParams p = base_params();
   Rig rig(p);
