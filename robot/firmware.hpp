@@ -7,8 +7,8 @@
 #include <memory>
 #include <numbers>
 
-#include "robot/profile.hpp"
 #include "core/types.hpp"
+#include "robot/profile.hpp"
 
 namespace tracklab {
 

@@ -414,171 +414,66 @@ const std::vector<Check>& checks() {
   return c;
 }
 
+// One lever setting, from the old default (PhysicsParams{}: 1 kHz, 10 sweeps, cone, cylinder,
+// caster joint motors, every contact point).
+struct Levers {
+  double rate = 1000, iterations = 10, residual = 0, threshold = 0;
+  const char* friction = "cone";
+  const char* wheel = "cylinder";
+  const char* caster = "motor";
+};
+
 struct Config {
   std::string name;
   std::function<void(PhysicsParams&)> set;
 };
 
-// The levers, one at a time from the old default (1 kHz, 10 sweeps, cone, cylinder, motor), then
-// combinations.
+Config lever(std::string name, Levers l) {
+  return {std::move(name), [l](PhysicsParams& p) {
+            p = PhysicsParams{};
+            p.rate = l.rate;
+            p.solver_iterations = l.iterations;
+            p.solver_residual = l.residual;
+            p.contact_threshold = l.threshold;
+            p.friction = l.friction;
+            p.wheel_contact = l.wheel;
+            p.caster_friction = l.caster;
+          }};
+}
+
+// The levers, one at a time from the old default, then combinations.
 std::vector<Config> configs() {
   return {
-      {"old-default", [](PhysicsParams& p) { p = PhysicsParams{}; }},
-      {"iter5",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.solver_iterations = 5;
-       }},
-      {"iter20",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.solver_iterations = 20;
-       }},
-      {"iter30",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.solver_iterations = 30;
-       }},
-      {"iter100",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.solver_iterations = 100;
-       }},
-      {"resid1e-8",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.solver_residual = 1e-8;
-       }},
-      {"box",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.friction = "box";
-       }},
-      {"single",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.friction = "single";
-       }},
-      {"sphere",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.wheel_contact = "sphere";
-       }},
-      {"ctorque",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.caster_friction = "torque";
-       }},
-      {"500Hz",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.rate = 500;
-       }},
-      {"400Hz",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.rate = 400;
-       }},
-      {"200Hz",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.rate = 200;
-       }},
-      {"ct500",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.caster_friction = "torque";
-         p.rate = 500;
-       }},
-      {"ct400",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.caster_friction = "torque";
-         p.rate = 400;
-       }},
-      {"ct400i20",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.caster_friction = "torque";
-         p.rate = 400;
-         p.solver_iterations = 20;
-       }},
-      {"ct200",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.caster_friction = "torque";
-         p.rate = 200;
-       }},
-      {"ct400box",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.caster_friction = "torque";
-         p.rate = 400;
-         p.friction = "box";
-       }},
-      {"ct400res",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.caster_friction = "torque";
-         p.rate = 400;
-         p.solver_residual = 1e-8;
-       }},
-      {"ct200box",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.caster_friction = "torque";
-         p.rate = 200;
-         p.friction = "box";
-       }},
-      {"ct200box5",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.caster_friction = "torque";
-         p.rate = 200;
-         p.friction = "box";
-         p.solver_iterations = 5;
-       }},
-      {"ct200boxsph",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.caster_friction = "torque";
-         p.rate = 200;
-         p.friction = "box";
-         p.wheel_contact = "sphere";
-       }},
-      {"ct400box5",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.caster_friction = "torque";
-         p.rate = 400;
-         p.friction = "box";
-         p.solver_iterations = 5;
-       }},
+      lever("old-default", {}),
+      lever("iter5", {.iterations = 5}),
+      lever("iter20", {.iterations = 20}),
+      lever("iter30", {.iterations = 30}),
+      lever("iter100", {.iterations = 100}),
+      lever("resid1e-8", {.residual = 1e-8}),
+      lever("box", {.friction = "box"}),
+      lever("single", {.friction = "single"}),
+      lever("sphere", {.wheel = "sphere"}),
+      lever("ctorque", {.caster = "torque"}),
+      lever("500Hz", {.rate = 500}),
+      lever("400Hz", {.rate = 400}),
+      lever("200Hz", {.rate = 200}),
+      lever("ct500", {.rate = 500, .caster = "torque"}),
+      lever("ct400", {.rate = 400, .caster = "torque"}),
+      lever("ct400i20", {.rate = 400, .iterations = 20, .caster = "torque"}),
+      lever("ct200", {.rate = 200, .caster = "torque"}),
+      lever("ct400box", {.rate = 400, .friction = "box", .caster = "torque"}),
+      lever("ct400res", {.rate = 400, .residual = 1e-8, .caster = "torque"}),
+      lever("ct200box", {.rate = 200, .friction = "box", .caster = "torque"}),
+      lever("ct200box5", {.rate = 200, .iterations = 5, .friction = "box", .caster = "torque"}),
+      lever("ct200boxsph", {.rate = 200, .friction = "box", .wheel = "sphere", .caster = "torque"}),
+      lever("ct400box5", {.rate = 400, .iterations = 5, .friction = "box", .caster = "torque"}),
       // Lifted manifold points without rows (contact_threshold), from the 200 Hz combinations.
-      {"ct200boxthr",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.caster_friction = "torque";
-         p.rate = 200;
-         p.friction = "box";
-         p.contact_threshold = 1e-5;
-       }},
-      {"ct200boxthr5",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.caster_friction = "torque";
-         p.rate = 200;
-         p.friction = "box";
-         p.contact_threshold = 1e-5;
-         p.solver_iterations = 5;
-       }},
-      {"ct200conethr",
-       [](PhysicsParams& p) {
-         p = PhysicsParams{};
-         p.caster_friction = "torque";
-         p.rate = 200;
-         p.contact_threshold = 1e-5;
-       }},
+      lever("ct200boxthr", {.rate = 200, .threshold = 1e-5, .friction = "box", .caster = "torque"}),
+      lever(
+          "ct200boxthr5",
+          {.rate = 200, .iterations = 5, .threshold = 1e-5, .friction = "box", .caster = "torque"}),
+      lever("ct200conethr", {.rate = 200, .threshold = 1e-5, .caster = "torque"}),
+      lever("ct400boxthr", {.rate = 400, .threshold = 1e-5, .friction = "box", .caster = "torque"}),
       {"profile", [](PhysicsParams&) {}},  // whatever robots/pioneer3dx/profile.yaml chose
   };
 }

@@ -72,13 +72,14 @@ models:
 # 1 kHz / cone / joint-motor setup. Buy accuracy back with rate 1000, caster_friction motor,
 # friction cone, solver_iterations 20; robot.physics.* overrides set the numbers.
 physics:
-  rate: 400.0                 # Hz; two physics steps per 5 ms servo tick. 200 Hz passes every
-                              #   physics figure too (ISE 6.6 %, 1.4x cheaper) but breaks the
-                              #   lockstep server's row-for-row match with the direct run
-                              #   (tests/cli/cli_arcos_test.cpp), so not yet; 1000 divides too;
-                              #   500 and 333 do not (333 is refused: 0.1 s would be 33.3 steps;
-                              #   500 delays every other tick by 1 ms, which biases the wheel loop:
-                              #   106 mm of drift over 10 m)
+  rate: 200.0                 # Hz; one physics step per 5 ms servo tick, the slowest the firmware
+                              #   allows. Passes every physics figure (bench_physics_accuracy) and
+                              #   the lockstep server's row-for-row match with the direct run;
+                              #   with contact_threshold below, half the CPU of 400 Hz. 400 and
+                              #   1000 divide too (buy accuracy back: drift 0.01 mm at 400 Hz
+                              #   against 0.03); 500 runs each servo tick at the end of its step,
+                              #   which biases the wheel loop (106 mm of drift over 10 m); 333 is
+                              #   refused (0.1 s would be 33.3 steps)
   solver_iterations: 10       # sweeps per step; 5 still passes at 400 Hz with box friction, and
                               #   fails at 1 kHz with the cone (drift 22 mm)
   solver_residual: 0.0        # stop sweeping early below this squared residual; 0: all sweeps
@@ -88,11 +89,11 @@ physics:
                               #   points behind in its manifold, rising away from the floor: at
                               #   200 Hz the caster wheel carries up to 3 of them, 0.03-0.6 mm up.
                               #   They move away, so their rows never act; the live contact sits
-                              #   within 1e-6 m. Same figures; 18 % less CPU at 200 Hz, none at 400
+                              #   within 1e-6 m. Same figures; 30 % less CPU at 200 Hz, none at 400
   wheel_contact: cylinder     # cylinder | sphere: the same single point per round tyre on this
                               #   floor; collision is ~3 % of the cost, so sphere saves nothing
   friction: box               # box (two directions, solved apart) | cone (together) | single;
-                              #   box: drift 0.01 mm against the cone's 4.4 mm at 400 Hz; single
+                              #   box: drift 0.03 mm against the cone's 8.9 mm at 200 Hz; single
                               #   lets a rolling tyre slide sideways (drift 56 m)
   caster_friction: torque     # torque (explicit Coulomb torque) | motor (a joint-motor row per
                               #   caster joint); torque: 15 % less CPU at 1 kHz, figures unchanged

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <numbers>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -169,12 +170,14 @@ TEST(ServedWorld, DrivingIntoAWallPressesTheFrontBumperAndStops) {
   s.receive(command(cmd::kBumpStall, 3), world->time(), out);  // off by default (ArCommands.h)
   s.receive(command(cmd::kVel, 300), world->time(), out);
   std::uint16_t bumps = 0;
-  // 0.79 m to go to the bumper's face (x = 0.21 m): ~3.1 s at 0.3 m/s after the 1 s ramp.
-  for (int i = 0; i < 6000; ++i) {
+  // 0.79 m to go to the bumper's face (x = 0.21 m): ~3.1 s at 0.3 m/s after the 1 s ramp; 6 s
+  // of steps, with the host's PULSE every 0.5 s so the 2 s watchdog does not stop it first.
+  const long pulse_every = std::lround(0.5 / world->step_period());
+  for (long i = 0; i < std::lround(6.0 / world->step_period()); ++i) {
     world->advance();
     out.clear();
     s.tick(world->time(), out);
-    if (i % 500 == 0) s.receive(command(cmd::kPulse), world->time(), out);
+    if (i % pulse_every == 0) s.receive(command(cmd::kPulse), world->time(), out);
     Receiver rx;
     rx.feed(out);
     while (auto p = rx.next())
@@ -260,7 +263,7 @@ BumpWatch watch(ServedWorld& world, ServedRobot& r, double seconds) {
   BumpWatch b;
   for (int i = 0; i < std::lround(seconds / world.step_period()); ++i) {
     world.advance();
-    if (i % 500 == 0) r.keepalive();
+    if (i % std::lround(0.5 / world.step_period()) == 0) r.keepalive();  // PULSE every 0.5 s
     Bumps now = r.bumps();
     b.front |= now.front;
     b.rear |= now.rear;
@@ -319,7 +322,8 @@ TEST(ServedWorld, EstopStopsWellInsideTheDecelerationDistance) {
   auto run = [&](double seconds) {
     for (int i = 0; i < std::lround(seconds / world->step_period()); ++i) {
       world->advance();
-      if (i % 500 == 0) r.keepalive();  // the host's PULSE: the watchdog must not stop it
+      // The host's PULSE every 0.5 s: the 2 s watchdog must not stop it.
+      if (i % std::lround(0.5 / world->step_period()) == 0) r.keepalive();
     }
   };
   run(3.0);  // the 1.7 s ramp and the latency
@@ -383,8 +387,9 @@ TEST(ServedWorld, LockstepRunIsTheDirectSimulationAtEveryPhysicsRate) {
     return Twist2{units::mm_to_m(mm), units::deg_to_rad(deg)};  // what the server decodes
   };
   constexpr int kPeriods = 40;
-  const double profile_rate = profile().physics.rate;
-  for (double rate : {profile_rate, 200.0, 500.0, 1000.0}) {
+  // Every rate the profile may choose, the profile's own among them.
+  const std::set<double> rates = {profile().physics.rate, 200.0, 400.0, 500.0, 1000.0};
+  for (double rate : rates) {
     SCOPED_TRACE("physics rate " + std::to_string(rate) + " Hz");
     // `tracklab run`'s defaults and the served world's, from the same profile.
     const Scenario sc = load_scenario("", {"robot.profile=" + std::string(TRACKLAB_SOURCE_DIR) +

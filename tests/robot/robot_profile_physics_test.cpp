@@ -93,7 +93,7 @@ TEST_F(ProfilePhysics, AProfileWithoutTheSectionGetsTheAccurateDefaults) {
   EXPECT_EQ(p.physics.caster_friction, "motor");
   EXPECT_EQ(p.physics.wheel_contact, "cylinder");
   // The shipped Pioneer profile has one, with the cheaper settings chosen by measurement.
-  EXPECT_EQ(load_profile(kDefault).physics.rate, 400);
+  EXPECT_EQ(load_profile(kDefault).physics.rate, 200);
 }
 
 TEST_F(ProfilePhysics, RefusesAnUnknownChoice) {
