@@ -19,28 +19,16 @@
 
 #include "tests/support/cli.hpp"
 #include "tests/support/command.hpp"
-#include "tests/support/temp_dir.hpp"
-#include "tests/support/wait.hpp"
 
 namespace fs = std::filesystem;
-using tracklab::test::logging;
-using tracklab::test::Result;
-using tracklab::test::run_command;
-using tracklab::test::slurp;
-using tracklab::test::temp_log;
-using tracklab::test::TempDir;
-using tracklab::test::wait_until;
+using namespace tracklab::test::cli;
 using tracklab::test::world;
 
 namespace {
 
 using tracklab::test::tracklab;  // in here: a global one would clash with namespace tracklab
 
-class Cli : public ::testing::Test {
- protected:
-  TempDir tmp_{"tracklab_cli"};
-  fs::path dir_ = tmp_.path();
-};
+class Cli : public CliTest {};
 
 TEST_F(Cli, RunWritesTheThreeOutputs) {
   const Result r = tracklab("run --config " + world("paper-square.yaml") +

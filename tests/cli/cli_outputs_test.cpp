@@ -20,17 +20,9 @@
 
 #include "tests/support/cli.hpp"
 #include "tests/support/command.hpp"
-#include "tests/support/temp_dir.hpp"
-#include "tests/support/wait.hpp"
 
 namespace fs = std::filesystem;
-using tracklab::test::logging;
-using tracklab::test::Result;
-using tracklab::test::run_command;
-using tracklab::test::slurp;
-using tracklab::test::temp_log;
-using tracklab::test::TempDir;
-using tracklab::test::wait_until;
+using namespace tracklab::test::cli;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
@@ -65,11 +57,7 @@ int exit_code(pid_t pid) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
 }
 
-class CliOutputs : public ::testing::Test {
- protected:
-  TempDir tmp_{"tracklab_cli_outputs"};
-  fs::path dir_ = tmp_.path();
-};
+class CliOutputs : public CliTest {};
 
 }  // namespace
 

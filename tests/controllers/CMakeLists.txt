@@ -20,11 +20,14 @@ ctl_test_plugin(bad_abi plugins/variants.c VARIANT_BAD_ABI)
 ctl_test_plugin(no_entry plugins/variants.c VARIANT_NO_ENTRY)
 ctl_test_plugin(bad_default plugins/variants.c VARIANT_BAD_DEFAULT)
 ctl_test_plugin(no_compute plugins/variants.c VARIANT_NO_COMPUTE)
+ctl_test_plugin(entry_null plugins/variants.c VARIANT_ENTRY_NULL)
+ctl_test_plugin(entry_throws plugins/faulty.cpp ENTRY_THROWS)
+ctl_test_plugin(entry_throws_other plugins/faulty.cpp ENTRY_THROWS_OTHER)
 # Not a shared library at all: dlopen must fail with a message, not crash.
 file(WRITE ${CTL_TEST_PLUGIN_DIR}/libtracklab_not_elf.so "this is not an ELF file\n")
 
 set(ctl_tests ctl_builtin_test ctl_cli_test ctl_closed_loop_test ctl_loader_test
-  ctl_concurrent_test ctl_lacr_options_test)
+  ctl_concurrent_test ctl_lacr_options_test ctl_host_checks_test)
 tracklab_add_gtests(LIBS tracklab_experiment TESTS ${ctl_tests})
 foreach(name ${ctl_tests})
   add_dependencies(${name} tracklab_controllers ${ctl_test_plugins})

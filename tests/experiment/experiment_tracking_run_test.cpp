@@ -160,6 +160,7 @@ TEST(TrackingRunSafety, InterruptStopsTheRobot) {
   run.advance();
   run.interrupt();
   EXPECT_EQ(run.status(), RunStatus::interrupted);
+  EXPECT_STREQ(status_name(run.status()), "interrupted");  // as the report and Python print it
   EXPECT_EQ(f.robot.calls, (std::vector<std::string>{"write", "advance", "stop"}));
   EXPECT_TRUE(run.metrics().interrupted);
   run.interrupt();
@@ -179,6 +180,7 @@ TEST(TrackingRunSafety, TheLastPeriodStopsTheRobot) {
   }
   EXPECT_EQ(rows, 11);
   EXPECT_EQ(run.status(), RunStatus::complete);
+  EXPECT_STREQ(status_name(run.status()), "complete");
   EXPECT_EQ(f.robot.stops(), 1);
   EXPECT_EQ(f.robot.calls.back(), "stop");
   EXPECT_EQ(f.robot.writes.size(), 11u);

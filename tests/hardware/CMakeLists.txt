@@ -33,3 +33,6 @@ if(TRACKLAB_CLANGXX)
 else()
   message(STATUS "clang++ not found: the ARCOS fuzz target and its ctest are skipped")
 endif()
+# Issue 13: the branches no other test reached. The client against a scripted robot on a
+# socketpair (handshake faults, junk between reports); the server's pace on a hand-turned clock.
+tracklab_add_gtests(LIBS tracklab_hardware TESTS arcos_backend_faults_test arcos_server_faults_test)

@@ -272,6 +272,9 @@ TEST_F(Motion, EstopHaltsUntilEnableAndShowsInTheFlags) {
   send(command(cmd::kVel, 300));     // ignored while e-stopped
   run(1);
   EXPECT_EQ(robot.speed().v, 0);
+  // Not even passed on: a robot whose motors stay enabled through an e-stop (the simulator's
+  // firmware) would drive off at it.
+  EXPECT_EQ(robot.target().v, 0);
   send(command(cmd::kEnable, 1));  // the release: the VEL sent during the e-stop is gone
   run(1);
   EXPECT_EQ(robot.target().v, 0);

@@ -1,12 +1,14 @@
 // A bare ARCOS client over TCP for the tests: for what ArcosBackend would never do (fall
-// silent, vanish mid-run, send junk).
+// silent, vanish mid-run, send junk). And a line that refuses HOSTBAUD's rate change.
 #pragma once
 
 #include <chrono>
 #include <memory>
 #include <optional>
 #include <stdexcept>
+#include <string>
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
 
 #include "hardware/arcos/packets.hpp"
@@ -48,6 +50,18 @@ struct RawClient {
       if (!p) throw std::runtime_error("no SIP");
       if (auto m = decode_motor_report(*p)) return *m;
     }
+  }
+};
+
+// A serial line whose rate cannot be changed, as a USB adapter may refuse one (set_baud throws):
+// a socket (one end of a socketpair) underneath.
+class BaudRefusingLine : public Transport {
+ public:
+  explicit BaudRefusingLine(int fd) : Transport(fd, "refusing line", true) {
+    ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
+  }
+  void set_baud(int baud) override {
+    throw TransportError("tcsetattr: " + std::to_string(baud) + " baud not supported");
   }
 };
 

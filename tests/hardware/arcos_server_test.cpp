@@ -446,8 +446,9 @@ TEST(ArcosLockstep, SessionHoldsTheWorldUntilItsReportsAreAskedFor) {
 }
 
 // In lockstep the report sequence is a function of the commands alone: VEL 300 at a report,
-// 0.3 m/s^2 from there, so report k after it says 30 k mm/s exactly, at any pace and load.
-std::vector<MotorReport> lockstep_run(double speed) {
+// 0.3 m/s^2 from there, so report k after it says 30 k mm/s exactly, at any pace and load. The
+// VEL goes before the first STEP, or after report `vel_after` has been read.
+std::vector<MotorReport> lockstep_run(double speed, int vel_after = 0) {
   testing::RampRobot robot;
   ServerOptions o;
   o.speed = speed;
@@ -468,10 +469,11 @@ std::vector<MotorReport> lockstep_run(double speed) {
     c.send(command(cmd::kStep, 0));
     c.send(command(cmd::kOpen));
     c.send(command(cmd::kEnable, 1));
-    c.send(command(cmd::kVel, 300));
-    for (int k = 0; k < 15; ++k) {
+    if (vel_after == 0) c.send(command(cmd::kVel, 300));
+    for (int k = 1; k <= 15; ++k) {
       c.send(command(cmd::kStep, 1));
       got.push_back(c.sip());
+      if (k == vel_after) c.send(command(cmd::kVel, 300));
     }
   }
   quit = true;
@@ -491,6 +493,21 @@ TEST(ArcosLockstep, ReportsFollowFromTheCommandsAloneAtAnyPace) {
     EXPECT_NEAR(fast[k].vel_left, expect, 1);  // 1 mm/s: the wire's rounding of 30 k
     EXPECT_EQ(fast[k].vel_left, paced[k].vel_left);
     EXPECT_EQ(fast[k].x, paced[k].x);
+  }
+}
+
+// The world waits at each report a STEP client asked for, so a command it sends after reading
+// report k acts from there, however fast the server may run: at 10^6 x, without the hold, the
+// world would run up to 10 s of robot time between two reads of the socket and the command land
+// reports later (above, every command precedes the first STEP: that alone shows no hold, and at
+// 1000x a quick client may keep up by luck). VEL 300 after report 5: reports 1-5 at rest, then
+// 30, 60, ... mm/s.
+TEST(ArcosLockstep, ACommandBetweenReportsActsFromTheNextStepAtAnyPace) {
+  const auto got = lockstep_run(1e6, 5);
+  ASSERT_EQ(got.size(), 15u);
+  for (int k = 1; k <= 15; ++k) {
+    SCOPED_TRACE(k);
+    EXPECT_NEAR(got[k - 1].vel_left, k <= 5 ? 0 : std::min(30 * (k - 5), 300), 1);
   }
 }
 

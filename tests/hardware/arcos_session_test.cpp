@@ -226,6 +226,39 @@ TEST_F(Fixture, AccelerationSonarAndMalformedCommands) {
   EXPECT_TRUE(logged);
 }
 
+// SETRV caps the turn rate (an RVEL above it is held at it, CONFIG reports it), never above
+// RotVelTop; SETRVDIR and BATTERYINFO are accepted (commands, not unknown ones) and, as every
+// command does, feed the watchdog: VEL 300, then one of them every 1.5 s, still at speed at
+// 4.5 s, where the 2 s watchdog would have stopped the robot by 3 s.
+TEST_F(Fixture, SetrvCapsTheTurnAndAcceptedCommandsFeedTheWatchdog) {
+  connect();
+  send(command(cmd::kEnable, 1));
+  send(command(cmd::kSetRv, 30));
+  send(command(cmd::kRVel, 90));
+  EXPECT_NEAR(robot.target().w, 30 * std::numbers::pi / 180, 1e-12);
+  auto rot_vel_max = [&] {
+    out.clear();
+    send(command(cmd::kConfig, 1));
+    auto ps = replies();
+    auto c = ps.size() == 1 ? decode_config(ps[0]) : std::nullopt;
+    return c ? c->rot_vel_max : -1;
+  };
+  EXPECT_EQ(rot_vel_max(), 30);
+  send(command(cmd::kSetRv, 1000));  // above RotVelTop, 5 rad/s = 286.5 deg/s
+  EXPECT_EQ(rot_vel_max(), 286);
+  send(command(cmd::kRVel, 0));
+  send(command(cmd::kVel, 300));
+  const auto before = s.counters();
+  run(1.5);
+  send(command(cmd::kSetRvDir, 1));
+  run(1.5);
+  send(command(cmd::kBatteryInfo, 0));
+  run(1.5);
+  EXPECT_EQ(s.counters().commands, before.commands + 2);
+  EXPECT_EQ(s.counters().unknown, before.unknown);
+  EXPECT_NEAR(robot.speed().v, 0.3, 1e-9);
+}
+
 // Server options out of range are refused when the server is made, naming the option.
 TEST(ArcosServerOptions, BadOptionsAreRefused) {
   testing::RampRobot robot;

@@ -3,27 +3,25 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include "robot/profile.hpp"
-#include "tests/support/temp_dir.hpp"
+#include "tests/support/profile_copy.hpp"
 
 namespace fs = std::filesystem;
 using namespace tracklab;
+using tracklab::test::kShippedProfile;
+using tracklab::test::profile_error;
 
 namespace {
-
-const fs::path kDefault = fs::path(TRACKLAB_SOURCE_DIR) / "robots/pioneer3dx/profile.yaml";
 
 class ProfilePhysics : public ::testing::Test {
  protected:
   // The shipped profile with its physics line starting `key:` replaced by `key: value`.
   fs::path with(const std::string& key, const std::string& value) {
-    std::ifstream in(kDefault);
-    std::stringstream out;
+    std::stringstream in(test::ProfileCopy::shipped()), out;
     bool in_physics = false, replaced = false;
     for (std::string line; std::getline(in, line);) {
       if (line.starts_with("physics:")) in_physics = true;
@@ -34,29 +32,17 @@ class ProfilePhysics : public ::testing::Test {
       out << line << '\n';
     }
     EXPECT_TRUE(replaced) << key;
-    const fs::path file = tmp_ / "profile.yaml";
-    std::ofstream(file) << out.str();
-    fs::copy_file(kDefault.parent_path() / "pioneer3dx.urdf", tmp_ / "pioneer3dx.urdf",
-                  fs::copy_options::overwrite_existing);
-    return file;
-  }
-  std::string error_of(const fs::path& file) {
-    try {
-      load_profile(file);
-    } catch (const std::runtime_error& e) {
-      return e.what();
-    }
-    return "";
+    return copy_.write(out.str());
   }
   void expect_error(const std::string& key, const std::string& value,
                     std::initializer_list<std::string> fragments) {
     const fs::path file = with(key, value);
-    const std::string e = error_of(file);
+    const std::string e = profile_error(file);
     EXPECT_NE(e.find(file.string()), std::string::npos) << e;
     EXPECT_NE(e.find("physics." + key), std::string::npos) << e;
     for (const std::string& f : fragments) EXPECT_NE(e.find(f), std::string::npos) << e;
   }
-  test::TempDir tmp_{"tracklab_profile_physics"};
+  test::ProfileCopy copy_{"tracklab_profile_physics"};
 };
 
 TEST_F(ProfilePhysics, ReadsTheChoices) {
@@ -71,8 +57,7 @@ TEST_F(ProfilePhysics, ReadsTheChoices) {
 // A profile without a physics: section (robots/burger, what `robot init` writes for another
 // robot) gets the most accurate settings: 1 kHz, cone friction, caster joint motors, 10 sweeps.
 TEST_F(ProfilePhysics, AProfileWithoutTheSectionGetsTheAccurateDefaults) {
-  std::ifstream in(kDefault);
-  std::stringstream out;
+  std::stringstream in(test::ProfileCopy::shipped()), out;
   bool in_physics = false, dropped = false;
   for (std::string line; std::getline(in, line);) {
     if (line.starts_with("physics:"))
@@ -82,18 +67,14 @@ TEST_F(ProfilePhysics, AProfileWithoutTheSectionGetsTheAccurateDefaults) {
     if (!in_physics) out << line << '\n';
   }
   ASSERT_TRUE(dropped);
-  const fs::path file = tmp_ / "no-physics.yaml";
-  std::ofstream(file) << out.str();
-  fs::copy_file(kDefault.parent_path() / "pioneer3dx.urdf", tmp_ / "pioneer3dx.urdf",
-                fs::copy_options::overwrite_existing);
-  const RobotProfile p = load_profile(file);
+  const RobotProfile p = load_profile(copy_.write(out.str(), "no-physics.yaml"));
   EXPECT_EQ(p.physics.rate, 1000);
   EXPECT_EQ(p.physics.solver_iterations, 10);
   EXPECT_EQ(p.physics.friction, "cone");
   EXPECT_EQ(p.physics.caster_friction, "motor");
   EXPECT_EQ(p.physics.wheel_contact, "cylinder");
   // The shipped Pioneer profile has one, with the cheaper settings chosen by measurement.
-  EXPECT_EQ(load_profile(kDefault).physics.rate, 400);
+  EXPECT_EQ(load_profile(kShippedProfile).physics.rate, 400);
 }
 
 TEST_F(ProfilePhysics, RefusesAnUnknownChoice) {
@@ -117,7 +98,7 @@ TEST_F(ProfilePhysics, RefusesBadSolverSettings) {
 }
 
 TEST_F(ProfilePhysics, OverridesAreChecked) {
-  RobotProfile p = load_profile(kDefault);
+  RobotProfile p = load_profile(kShippedProfile);
   set_profile_number(p, "physics.rate", 1000);
   EXPECT_EQ(p.physics.rate, 1000);
   EXPECT_THROW(set_profile_number(p, "physics.rate", 1e9), std::invalid_argument);

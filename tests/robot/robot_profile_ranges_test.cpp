@@ -5,46 +5,23 @@
 
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include "robot/profile.hpp"
-#include "tests/support/files.hpp"
-#include "tests/support/temp_dir.hpp"
+#include "tests/support/profile_copy.hpp"
 
 namespace fs = std::filesystem;
 using namespace tracklab;
+using tracklab::test::kShippedProfile;
 
 namespace {
-
-const fs::path kDefault = fs::path(TRACKLAB_SOURCE_DIR) / "robots/pioneer3dx/profile.yaml";
-
-using tracklab::test::slurp;
 
 class ProfileRanges : public ::testing::Test {
  protected:
   // The shipped profile with the first occurrence of `from` replaced by `to`.
-  fs::path with(const std::string& from, const std::string& to) {
-    std::string text = slurp(kDefault);
-    const auto at = text.find(from);
-    EXPECT_NE(at, std::string::npos) << from;
-    if (at != std::string::npos) text.replace(at, from.size(), to);
-    const fs::path file = tmp_.path() / "profile.yaml";
-    std::ofstream(file) << text;
-    // The URDF is resolved beside the profile.
-    fs::copy_file(kDefault.parent_path() / "pioneer3dx.urdf", tmp_.path() / "pioneer3dx.urdf",
-                  fs::copy_options::overwrite_existing);
-    return file;
-  }
-  std::string error_of(const fs::path& file) {
-    try {
-      load_profile(file);
-    } catch (const std::runtime_error& e) {
-      return e.what();
-    }
-    return "";
-  }
+  fs::path with(const std::string& from, const std::string& to) { return copy_.replace(from, to); }
+  std::string error_of(const fs::path& file) { return test::profile_error(file); }
   // The line number (1-based) of the first line holding `text` in `file`.
   int line_of(const fs::path& file, const std::string& text) {
     std::ifstream in(file);
@@ -53,13 +30,13 @@ class ProfileRanges : public ::testing::Test {
       if (line.find(text) != std::string::npos) return n;
     return -1;
   }
-  test::TempDir tmp_{"tracklab_profile_ranges"};
+  test::ProfileCopy copy_{"tracklab_profile_ranges"};
 };
 
 }  // namespace
 
 TEST_F(ProfileRanges, ShippedProfileIsInsideEveryRange) {
-  EXPECT_EQ(error_of(kDefault), "");
+  EXPECT_EQ(error_of(kShippedProfile), "");
 }
 
 TEST_F(ProfileRanges, AbsurdEncoderResolutionNamesFileKeyValueAndRange) {
@@ -85,7 +62,7 @@ TEST_F(ProfileRanges, BoundsAreInclusiveAndJustOutsideIsRefused) {
 }
 
 TEST_F(ProfileRanges, OverridesAreCheckedLikeTheFile) {
-  RobotProfile p = load_profile(kDefault);
+  RobotProfile p = load_profile(kShippedProfile);
   try {
     set_profile_number(p, "firmware.encoder_ticks_per_rev", 1e30);
     ADD_FAILURE() << "accepted 1e30 ticks/rev";

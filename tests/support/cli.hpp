@@ -1,6 +1,8 @@
-// The CLI tests' common ground: the program under test, the shipped worlds, and a run's
-// temporary log (core's own naming rule, not a copy of it).
+// The CLI tests' common ground: the program under test, the shipped worlds, a run's temporary
+// log (core's own naming rule, not a copy of it), and a fixture with a scratch folder.
 #pragma once
+
+#include <gtest/gtest.h>
 
 #include <filesystem>
 #include <string>
@@ -8,6 +10,9 @@
 
 #include "core/atomic_file.hpp"
 #include "tests/support/command.hpp"
+#include "tests/support/files.hpp"
+#include "tests/support/temp_dir.hpp"
+#include "tests/support/wait.hpp"
 
 namespace tracklab::test {
 
@@ -39,5 +44,25 @@ inline bool logging(const std::filesystem::path& dir) {
   std::error_code ec;
   return !t.empty() && std::filesystem::file_size(t, ec) > 400 && !ec;
 }
+
+// A CLI test with a scratch folder of its own: tmp_ (removed with its contents), dir_ its path.
+class CliTest : public ::testing::Test {
+ protected:
+  TempDir tmp_{"tracklab_cli"};
+  std::filesystem::path dir_ = tmp_.path();
+};
+
+// The helpers the CLI test files share, in one `using namespace tracklab::test::cli;` (not
+// `tracklab(args)` itself: at file scope that name would clash with namespace tracklab).
+namespace cli {
+using test::CliTest;
+using test::logging;
+using test::Result;
+using test::run_command;
+using test::slurp;
+using test::temp_log;
+using test::TempDir;
+using test::wait_until;
+}  // namespace cli
 
 }  // namespace tracklab::test

@@ -74,6 +74,12 @@ const tl_controller_plugin kPlugin = {TRACKLAB_CONTROLLER_ABI_VERSION,
 
 }  // namespace
 
+// Built twice more with ENTRY_THROWS / ENTRY_THROWS_OTHER: the entry point itself throws.
 extern "C" const tl_controller_plugin* tracklab_controller_plugin(void) {
+#if defined(ENTRY_THROWS)
+  throw std::runtime_error("entry exploded");
+#elif defined(ENTRY_THROWS_OTHER)
+  throw 7;
+#endif
   return &kPlugin;
 }

@@ -5,6 +5,7 @@
 //   VARIANT_NO_ENTRY    exports no entry point
 //   VARIANT_BAD_DEFAULT a parameter's default lies outside its range
 //   VARIANT_NO_COMPUTE  a NULL compute in its table
+//   VARIANT_ENTRY_NULL  its entry point returns NULL
 #include <stdio.h>
 
 #include "tracklab/controller.h"
@@ -66,6 +67,10 @@ static const tl_controller_plugin plugin = {ABI,    NAME,    "test plugin", 1,  
 #if defined(VARIANT_NO_ENTRY)
 TL_CONTROLLER_EXPORT const tl_controller_plugin* some_other_name(void) {
   return &plugin;
+}
+#elif defined(VARIANT_ENTRY_NULL)
+const tl_controller_plugin* tracklab_controller_plugin(void) {
+  return plugin.name ? NULL : &plugin; /* NULL; the table is referenced for -Wunused */
 }
 #else
 const tl_controller_plugin* tracklab_controller_plugin(void) {
