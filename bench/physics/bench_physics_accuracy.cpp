@@ -633,28 +633,36 @@ int main(int argc, char** argv) {
     for (const Entry& e : entries)
       std::printf("%-12s %9.5f %9.5f %9.5f %9.5f %9.2f %9.3f ms\n", e.name.c_str(), e.f.ise.e_x,
                   e.f.ise.e_y, e.f.ise.e_v, e.f.ise.e_w, e.f.contacts, 1e3 * e.f.cpu / e.f.sim);
-    // MuJoCo at equal accuracy: the figures (drift, FOPDT, turning, slip, ISE), not the
-    // caster's: MuJoCo's caster is a sphere (see pioneer3dx.xml), which needs no swivel to roll.
-    double best_mj = 0;
-    std::string best_mj_name;
-    for (const Entry& e : entries)
-      if (e.name.starts_with("mj")) {
+    // MuJoCo at equal accuracy: the figures the physics tests assert (drift, FOPDT, turning,
+    // slip), not the caster's (MuJoCo's caster is a sphere, see pioneer3dx.xml, which needs no
+    // swivel to roll); then also the benchmark's own ISE bound, which no test asserts.
+    auto fastest_mujoco = [&](bool with_ise) {
+      const Entry* best = nullptr;
+      for (const Entry& e : entries) {
+        if (!e.name.starts_with("mj")) continue;
         bool all = true;
-        for (const Check& c : checks())
-          all = all && (std::string(c.name).starts_with("cast") || c.ok(e.f, ref));
-        if (all && (best_mj == 0 || e.cost < best_mj)) best_mj = e.cost, best_mj_name = e.name;
+        for (const Check& c : checks()) {
+          const std::string name = c.name;
+          if (name.starts_with("cast") || (!with_ise && name == "ISE %")) continue;
+          all = all && c.ok(e.f, ref);
+        }
+        if (all && (!best || e.cost < best->cost)) best = &e;
       }
+      return best;
+    };
     for (const Entry& e : entries)
       if (e.name == "profile") {
-        std::printf("\nprofile: %.0fx real time (goal >= 150)", 1 / e.cost);
-        if (best_mj > 0)
-          std::printf(
-              "; %.2fx the fastest MuJoCo configuration that passes the issue's figures "
-              "(%s; goal >= 1.5)",
-              best_mj / e.cost, best_mj_name.c_str());
-        else if (mujoco)
-          std::printf("; no MuJoCo configuration here passes the issue's figures");
-        std::printf("\n");
+        std::printf("\nprofile: %.0fx real time (goal >= 150)\n", 1 / e.cost);
+        for (bool with_ise : {false, true}) {
+          const char* figures = with_ise ? "those and the ISE bound" : "every test-asserted figure";
+          if (const Entry* m = fastest_mujoco(with_ise))
+            std::printf(
+                "  %.2fx the fastest MuJoCo configuration passing %s (%s, %.3f ms; goal "
+                ">= 1.5)\n",
+                m->cost / e.cost, figures, m->name.c_str(), 1e3 * m->cost);
+          else if (mujoco)
+            std::printf("  no MuJoCo configuration here passes %s\n", figures);
+        }
       }
     if (mujoco) {
       const char* testspeed = "/usr/bin/mujoco-testspeed";
