@@ -1,10 +1,11 @@
 // Cost of the sonar: one simulated second of `serve`'s Bullet world (the office map of
-// worlds/aria-office.map, 1 kHz physics, firmware, bumpers) with its ARCOS session, the robot
-// circling at 0.2 m/s and 20 deg/s, with the 16 sonars on (one disc per array every 40 ms, a
-// 5-ray cone each: 250 ray tests per simulated second) against the same with SONAR 0. Printed at
-// the end: the cost per simulated second of the sonar and the ratio.
+// worlds/aria-office.map, the profile's physics step, firmware, bumpers) with its ARCOS session,
+// the robot circling at 0.2 m/s and 20 deg/s, with the 16 sonars on (one disc per array every 40
+// ms, a 5-ray cone each: 250 ray tests per simulated second) against the same with SONAR 0. Printed
+// at the end: the cost per simulated second of the sonar and the ratio.
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -36,12 +37,15 @@ void served_second(benchmark::State& state, bool sonar, int cycle_ms) {
   send(arcos::command(arcos::cmd::kSonarCycle, cycle_ms));
   send(arcos::command(arcos::cmd::kVel, 200));
   send(arcos::command(arcos::cmd::kRVel, 20));
+  // One simulated second at the profile's physics step, with the host's PULSE every 0.5 s (the
+  // robot's 2 s watchdog would park it otherwise).
+  const long steps = std::lround(1.0 / world->step_period());
   auto second = [&] {
-    for (int k = 0; k < 1000; ++k) {
+    for (long k = 1; k <= steps; ++k) {
       world->advance();
       s.tick(world->time(), out);
+      if (k % (steps / 2) == 0) send(arcos::command(arcos::cmd::kPulse));
     }
-    send(arcos::command(arcos::cmd::kPulse));
     out.clear();
   };
   second();  // up to speed before timing

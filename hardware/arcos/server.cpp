@@ -378,9 +378,16 @@ void Session::handle(const Packet& p, double t, std::vector<std::uint8_t>& out) 
         told_no_lockstep_ = true;
         break;
       }
-      if (!lockstep_ && log_) log_("lockstep: the world waits for this client's STEP");
+      if (!lockstep_) {
+        if (log_) log_("lockstep: the world waits for this client's STEP");
+        // Held from the reports already sent, not from the first: a session that turns
+        // lockstep late is not held until it has asked for every report it has had.
+        granted_ = counters_.reports;
+      }
       lockstep_ = true;
-      if (a.value == 0 && state_ == State::kOpen) {
+      // Only as the session's first report: later, an extra report out of its cycle would take
+      // the pending sonar readings and shift the client's report count by a cycle.
+      if (a.value == 0 && state_ == State::kOpen && counters_.reports == 0) {
         // STEP 0 when open: this instant's report, at once, without a step. The world has been
         // held since OPEN, so ENABLE, SETO and VEL/RVEL sent since have all taken effect: the
         // client's t = 0 is the instant it opened, where the direct simulation's is too. (Three

@@ -67,33 +67,35 @@ models:
 # How the robot is simulated (physics/sim_robot.cpp; issue 15). Chosen by measurement with
 # bench_physics_accuracy (every figure the physics tests assert, next to its tolerance, and the
 # cost per simulated second): 400 Hz, caster friction as torques and box friction pass every one
-# of them (drift 0.01 mm over 10 m, turn rate 0.00 %, slip 0.68 / 0.00, FOPDT as at 1 kHz, the
-# lacr square's ISE within 9.2 % of a 1 ms / 50-sweep reference) at 2.7x less CPU than the old
-# 1 kHz / cone / joint-motor setup. Buy accuracy back with rate 1000, caster_friction motor,
-# friction cone, solver_iterations 20; robot.physics.* overrides set the numbers.
+# of them (drift 0.01 mm over 10 m, turn rate 0.00 %, slip 0.68 / 0.00, FOPDT as at 1 kHz) at
+# about 3x less CPU than the old 1 kHz / cone / joint-motor setup. Buy accuracy back with rate
+# 1000, caster_friction motor, friction cone, solver_iterations 20; robot.physics.* overrides set
+# the numbers.
 physics:
-  rate: 200.0                 # Hz; one physics step per 5 ms servo tick, the slowest the firmware
-                              #   allows. Passes every physics figure (bench_physics_accuracy) and
-                              #   the lockstep server's row-for-row match with the direct run;
-                              #   with contact_threshold below, half the CPU of 400 Hz. 400 and
-                              #   1000 divide too (buy accuracy back: drift 0.01 mm at 400 Hz
-                              #   against 0.03); 500 runs each servo tick at the end of its step,
-                              #   which biases the wheel loop (106 mm of drift over 10 m); 333 is
-                              #   refused (0.1 s would be 33.3 steps)
+  rate: 400.0                 # Hz; two physics steps per 5 ms servo tick. 200 Hz (one per tick,
+                              #   the slowest the firmware allows) passes every physics figure and
+                              #   the lockstep row-for-row match, 1.4x cheaper, but lacr's closed
+                              #   loop then carries the protocol's rounding farther: the lockstep
+                              #   square's e_w leaves the direct run's by 2.5x the spread of
+                              #   half-quantum perturbations (tests/cli/cli_arcos_test.cpp allows
+                              #   2x). 1000 divides too; 500 runs each servo tick at the end of its
+                              #   step, which biases the wheel loop (106 mm of drift over 10 m);
+                              #   333 is refused (0.1 s would be 33.3 steps)
   solver_iterations: 10       # sweeps per step; 5 still passes at 400 Hz with box friction, and
                               #   fails at 1 kHz with the cone (drift 22 mm)
   solver_residual: 0.0        # stop sweeping early below this squared residual; 0: all sweeps
                               #   (1e-8 saves ~3 % at 1 kHz: not worth the changed figures)
-  contact_threshold: 1.0e-5   # m; contact points farther from the floor get no solver rows
-                              #   (0: every point, Bullet's default). A rolling tyre leaves old
-                              #   points behind in its manifold, rising away from the floor: at
-                              #   200 Hz the caster wheel carries up to 3 of them, 0.03-0.6 mm up.
-                              #   They move away, so their rows never act; the live contact sits
-                              #   within 1e-6 m. Same figures; 30 % less CPU at 200 Hz, none at 400
+  contact_threshold: 0.0      # m; contact points farther from the floor get no solver rows;
+                              #   0: every point (Bullet's way). A rolling tyre leaves old points
+                              #   in its manifold: at 200 Hz the caster wheel carries up to 3, and
+                              #   1e-5 m drops them (one point per wheel, a third less CPU). Not
+                              #   the default: under a payload the sinking tyres' old points carry
+                              #   load (12-20 kg on the top plate: truth ISE e_x 13-18x, 1 m of
+                              #   odometry error on the square), and it moves lacr's e_w 13 %
   wheel_contact: cylinder     # cylinder | sphere: the same single point per round tyre on this
                               #   floor; collision is ~3 % of the cost, so sphere saves nothing
   friction: box               # box (two directions, solved apart) | cone (together) | single;
-                              #   box: drift 0.03 mm against the cone's 8.9 mm at 200 Hz; single
+                              #   box: drift 0.01 mm against the cone's 4.4 mm at 400 Hz; single
                               #   lets a rolling tyre slide sideways (drift 56 m)
   caster_friction: torque     # torque (explicit Coulomb torque) | motor (a joint-motor row per
                               #   caster joint); torque: 15 % less CPU at 1 kHz, figures unchanged

@@ -206,25 +206,24 @@ TEST(Arcos, LockstepSquareThroughTheServerMatchesTheDirectSimulation) {
   }
 }
 
-// The same at 400 Hz physics (two steps per servo tick; the profile's is 200 Hz, one step per
-// tick). At 200 Hz the served run used to leave the direct one at row 2 (v 0.027 against
-// 0.028 m/s: its run started 0.3 s after the robot was placed, on a 0.9 floor against run's 0.8);
-// at 400 Hz the same difference hid behind the SIP's rounding until row 11. 5 s of the square:
-// the prefix ends at row 13.
+// The same at 200 Hz physics (one step per servo tick; the profile's is 400 Hz), where the served
+// run used to leave the direct one at row 2 (v 0.027 against 0.028 m/s: its run started 0.3 s
+// after the robot was placed, on a 0.9 floor against run's 0.8). 5 s of the square: the prefix
+// ends at row 13.
 TEST(Arcos, LockstepMatchesTheDirectSimulationAtAnotherPhysicsRate) {
-  const TempDir tmp("tracklab_arcos400");
+  const TempDir tmp("tracklab_arcos200");
   const fs::path dir = tmp.path();
-  // The profile at 400 Hz, its URDF by absolute path (the copy lives in the temp folder).
+  // The profile at 200 Hz, its URDF by absolute path (the copy lives in the temp folder).
   const fs::path src = fs::path(TRACKLAB_SOURCE_DIR) / "robots/pioneer3dx";
   std::string text = slurp(src / "profile.yaml");
   const std::string before = text;
-  text = std::regex_replace(text, std::regex("\n  rate: [0-9.]+"), "\n  rate: 400.0");
+  text = std::regex_replace(text, std::regex("\n  rate: [0-9.]+"), "\n  rate: 200.0");
   text = std::regex_replace(text, std::regex("\nurdf: *([^ #\n]+)"),
                             "\nurdf: " + src.string() + "/$1");
-  ASSERT_EQ(before.find("\n  rate: 400.0"), std::string::npos);
-  ASSERT_NE(text.find("\n  rate: 400.0"), std::string::npos);
+  ASSERT_EQ(before.find("\n  rate: 200.0"), std::string::npos);
+  ASSERT_NE(text.find("\n  rate: 200.0"), std::string::npos);
   ASSERT_NE(text, before);
-  const fs::path profile = dir / "p400.yaml";
+  const fs::path profile = dir / "p200.yaml";
   std::ofstream(profile) << text;
   const std::string duration = " --duration 5";
   ASSERT_EQ(arcos_run(dir, "arcos", nullptr, {"--profile", profile.string()}, duration), 0);

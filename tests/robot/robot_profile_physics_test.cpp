@@ -74,7 +74,29 @@ TEST_F(ProfilePhysics, AProfileWithoutTheSectionGetsTheAccurateDefaults) {
   EXPECT_EQ(p.physics.caster_friction, "motor");
   EXPECT_EQ(p.physics.wheel_contact, "cylinder");
   // The shipped Pioneer profile has one, with the cheaper settings chosen by measurement.
-  EXPECT_EQ(load_profile(kShippedProfile).physics.rate, 200);
+  EXPECT_EQ(load_profile(kShippedProfile).physics.rate, 400);
+}
+
+// contact_threshold came after the section: a section written without it (round 4's) loads, with
+// Bullet's every-point rows (0); written, it is read.
+TEST_F(ProfilePhysics, ASectionWithoutContactThresholdKeepsEveryContactPoint) {
+  std::stringstream in(test::ProfileCopy::shipped()), out;
+  bool dropped = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.starts_with("  contact_threshold:"))
+      dropped = true;  // its comment lines after it stay: comments alone are valid YAML
+    else
+      out << line << '\n';
+  }
+  ASSERT_TRUE(dropped);
+  const RobotProfile p = load_profile(copy_.write(out.str(), "no-threshold.yaml"));
+  EXPECT_EQ(p.physics.contact_threshold, 0);
+  EXPECT_EQ(p.physics.rate, 400);  // the rest of the section still read
+  std::string text = test::ProfileCopy::shipped();
+  const auto at = text.find("  contact_threshold: 0.0");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, std::string("  contact_threshold: 0.0").size(), "  contact_threshold: 2.0e-5");
+  EXPECT_EQ(load_profile(copy_.write(text, "threshold.yaml")).physics.contact_threshold, 2e-5);
 }
 
 TEST_F(ProfilePhysics, RefusesAnUnknownChoice) {
