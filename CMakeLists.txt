@@ -15,8 +15,9 @@ option(TRACKLAB_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(TRACKLAB_BUILD_BENCH "Build the benchmarks in bench/" ON)
 
 add_compile_options(-Wall -Wextra)
-# lld, where installed (scripts/install-deps --test), links the 70-odd test programs about three
-# times faster than ld.bfd. Checked at every configure, so installing it later takes effect.
+# lld, where installed (scripts/install-deps --test), links every target, and above all the 70-odd
+# test programs, about three times faster than ld.bfd. Checked at every configure, so installing
+# it later takes effect.
 include(CheckLinkerFlag)
 unset(TRACKLAB_HAVE_LLD CACHE)
 check_linker_flag(CXX -fuse-ld=lld TRACKLAB_HAVE_LLD)

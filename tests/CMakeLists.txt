@@ -31,7 +31,10 @@ target_include_directories(tracklab_test_support INTERFACE ${CMAKE_SOURCE_DIR})
 # -Wstringop-overread at -O2) come back once <bits/char_traits.h> comes from a PCH, where it no
 # longer counts as a system header (the same files compile clean without the PCH), so they are
 # off for the test programs only; the libraries and the program keep them.
-set(TRACKLAB_TEST_PCH_FLAGS -Wno-array-bounds -Wno-stringop-overflow -Wno-stringop-overread)
+set(TRACKLAB_TEST_PCH_FLAGS "")
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set(TRACKLAB_TEST_PCH_FLAGS -Wno-array-bounds -Wno-stringop-overflow -Wno-stringop-overread)
+endif()
 add_executable(tracklab_test_pch support/pch_main.cpp)
 target_compile_options(tracklab_test_pch PRIVATE ${TRACKLAB_TEST_PCH_FLAGS})
 target_link_libraries(tracklab_test_pch PRIVATE GTest::gtest)

@@ -140,7 +140,8 @@ TEST(ServedWorld, SonarRangesMatchHandComputedDistances) {
   for (std::uint8_t c : {cmd::kSync0, cmd::kSync1, cmd::kSync2, cmd::kOpen})
     s.receive(command(c), world->time(), out);
   out.clear();
-  for (int i = 0; i < 400; ++i) {  // 0.4 s: every disc of both arrays has fired
+  // 0.4 s: every disc of both arrays has fired.
+  for (long i = 0; i < std::lround(0.4 / world->step_period()); ++i) {
     world->advance();
     s.tick(world->time(), out);
   }
