@@ -26,6 +26,11 @@ if(TRACKLAB_HAVE_LLD)
 endif()
 if(TRACKLAB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # GCC 12 under ASan reports std::regex's std::function members "may be used uninitialized"
+  # (<bits/std_function.h>, 70 lines over the test programs; the release build is clean).
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wno-maybe-uninitialized>)
+  endif()
   add_link_options(-fsanitize=address,undefined)
 endif()
 
