@@ -92,11 +92,8 @@ TEST_F(ProfilePhysics, ASectionWithoutContactThresholdKeepsEveryContactPoint) {
   const RobotProfile p = load_profile(copy_.write(out.str(), "no-threshold.yaml"));
   EXPECT_EQ(p.physics.contact_threshold, 0);
   EXPECT_EQ(p.physics.rate, 400);  // the rest of the section still read
-  std::string text = test::ProfileCopy::shipped();
-  const auto at = text.find("  contact_threshold: 0.0");
-  ASSERT_NE(at, std::string::npos);
-  text.replace(at, std::string("  contact_threshold: 0.0").size(), "  contact_threshold: 2.0e-5");
-  EXPECT_EQ(load_profile(copy_.write(text, "threshold.yaml")).physics.contact_threshold, 2e-5);
+  const auto written = copy_.replace("  contact_threshold: 0.0", "  contact_threshold: 2.0e-5");
+  EXPECT_EQ(load_profile(written).physics.contact_threshold, 2e-5);
 }
 
 TEST_F(ProfilePhysics, RefusesAnUnknownChoice) {
