@@ -54,18 +54,11 @@ endif()
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 
-# Layers, each one library linking only what it uses (see README, "Layout"):
-#   core <- robot <- physics;  robot <- experiment;  core <- hardware;  render alone;
-#   experiment + hardware (+ physics, render privately) <- session <- apps/cli, python.
+# The plugin ABI and the built-in controllers, the renderer, then the simulation's layers under
+# sim/ (sim/CMakeLists.txt draws how they depend on each other).
 add_subdirectory(controllers)
-add_subdirectory(core)
-add_subdirectory(robot)
-add_subdirectory(physics)
-add_subdirectory(experiment)
-add_subdirectory(hardware)
 add_subdirectory(render)
-add_subdirectory(session)
-add_subdirectory(apps/cli)
+add_subdirectory(sim)
 
 # The Python module (python/): on when pybind11 and Debian's Python 3 headers are there. Always
 # /usr/bin/python3 unless told otherwise: Debian's numpy, pytest and matplotlib are for it.
@@ -85,7 +78,7 @@ option(TRACKLAB_BUILD_PYTHON "Build the Python module (needs pybind11-dev, pytho
        ${_tracklab_python_default})
 
 # The shipped robots/ and worlds/: linked into the build tree's share/tracklab (found there by
-# core/data_path.cpp next to the executable) and installed under share/tracklab.
+# sim/core/data_path.cpp next to the executable) and installed under share/tracklab.
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/tracklab)
 foreach(d robots worlds)
   file(CREATE_LINK ${CMAKE_SOURCE_DIR}/${d} ${CMAKE_BINARY_DIR}/share/tracklab/${d} SYMBOLIC)

@@ -17,18 +17,18 @@
 #include <system_error>
 #include <thread>
 
-#include "core/data_path.hpp"
-#include "experiment/identify.hpp"
-#include "hardware/arcos/arcos_backend.hpp"
-#include "hardware/arcos/server.hpp"
-#include "hardware/arcos/transport.hpp"
 #include "python/python_controller.hpp"
-#include "robot/profile.hpp"
-#include "session/backends.hpp"
-#include "session/comparison.hpp"
-#include "session/recording.hpp"
-#include "session/run_session.hpp"
-#include "session/served_world.hpp"
+#include "sim/core/data_path.hpp"
+#include "sim/experiment/identify.hpp"
+#include "sim/hardware/arcos/arcos_backend.hpp"
+#include "sim/hardware/arcos/server.hpp"
+#include "sim/hardware/arcos/transport.hpp"
+#include "sim/robot/profile.hpp"
+#include "sim/session/backends.hpp"
+#include "sim/session/comparison.hpp"
+#include "sim/session/recording.hpp"
+#include "sim/session/run_session.hpp"
+#include "sim/session/served_world.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;

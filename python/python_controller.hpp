@@ -9,7 +9,7 @@
 #include <stop_token>
 #include <string>
 
-#include "experiment/controller_plugin.hpp"
+#include "sim/experiment/controller_plugin.hpp"
 
 namespace tracklab::python {
 

@@ -19,8 +19,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "core/yaml_keys.hpp"
 #include "render/renderer.hpp"
+#include "sim/core/yaml_keys.hpp"
 
 namespace tracklab::render {
 namespace {

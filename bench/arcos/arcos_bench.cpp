@@ -9,12 +9,11 @@
 #include <memory>
 #include <string>
 
-#include "hardware/arcos/packets.hpp"
 #include "bench/support/ratio_reporter.hpp"
-#include "hardware/arcos/server.hpp"
-#include "session/served_world.hpp"
-#include "robot/profile.hpp"
-
+#include "sim/hardware/arcos/packets.hpp"
+#include "sim/hardware/arcos/server.hpp"
+#include "sim/robot/profile.hpp"
+#include "sim/session/served_world.hpp"
 
 namespace {
 
@@ -144,8 +143,6 @@ void serve_sim_second(benchmark::State& st, const char* physics) {
 }
 BENCHMARK_CAPTURE(serve_sim_second, bullet, "bullet")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(serve_sim_second, firmware, "firmware")->Unit(benchmark::kMicrosecond);
-
-
 
 // Each benchmark as a ratio to the memcpy baseline, and what that makes of one core.
 void summary(const tracklab::bench::Timings& s) {

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "bench/support/ratio_reporter.hpp"
-#include "experiment/controller_plugin.hpp"
+#include "sim/experiment/controller_plugin.hpp"
 
 namespace {
 
@@ -43,7 +43,6 @@ void compute(benchmark::State& state, const std::string& plugin) {
     if (++i == in.size()) i = 0, c.reset();
   }
 }
-
 
 // Each built-in's time per call over the empty plugin's, from the same run.
 void summary(const tracklab::bench::Timings& s) {

@@ -8,10 +8,10 @@
 #include <string>
 
 #include "bench/support/ratio_reporter.hpp"
-#include "experiment/scenario.hpp"
-#include "experiment/tracking_run.hpp"
-#include "physics/sim_backend.hpp"
-#include "robot/model_backend.hpp"
+#include "sim/experiment/scenario.hpp"
+#include "sim/experiment/tracking_run.hpp"
+#include "sim/physics/sim_backend.hpp"
+#include "sim/robot/model_backend.hpp"
 
 namespace {
 

@@ -26,14 +26,14 @@
 
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 
-#include "core/angle.hpp"
-#include "experiment/identify.hpp"
-#include "experiment/scenario.hpp"
-#include "experiment/tracking_run.hpp"
-#include "physics/sim_backend.hpp"
-#include "robot/firmware.hpp"
-#include "robot/motor.hpp"
-#include "session/run_session.hpp"
+#include "sim/core/angle.hpp"
+#include "sim/experiment/identify.hpp"
+#include "sim/experiment/scenario.hpp"
+#include "sim/experiment/tracking_run.hpp"
+#include "sim/physics/sim_backend.hpp"
+#include "sim/robot/firmware.hpp"
+#include "sim/robot/motor.hpp"
+#include "sim/session/run_session.hpp"
 
 #ifdef TRACKLAB_HAVE_MUJOCO
 #include <mujoco/mujoco.h>

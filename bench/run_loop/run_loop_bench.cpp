@@ -8,9 +8,9 @@
 #include <vector>
 
 #include "bench/support/ratio_reporter.hpp"
-#include "experiment/scenario.hpp"
-#include "physics/sim_backend.hpp"
-#include "experiment/tracking_run.hpp"
+#include "sim/experiment/scenario.hpp"
+#include "sim/experiment/tracking_run.hpp"
+#include "sim/physics/sim_backend.hpp"
 
 namespace {
 
@@ -90,7 +90,6 @@ void full_run(benchmark::State& state, const char* controller) {
 TRACKLAB_RUN_BENCH(lacr, "lacr");
 TRACKLAB_RUN_BENCH(lacr_kinematic, "lacr-kinematic");
 TRACKLAB_RUN_BENCH(pi, "pi");
-
 
 // Each full run's CPU time as a ratio to physics_only with the same controller's commands.
 void summary(const tracklab::bench::Timings& s) {

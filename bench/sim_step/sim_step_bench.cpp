@@ -9,11 +9,11 @@
 #include <string>
 
 #include "bench/support/ratio_reporter.hpp"
-#include "robot/motor.hpp"
-#include "robot/profile.hpp"
-#include "physics/sim_backend.hpp"
-#include "physics/urdf_loader.hpp"
-#include "physics/world.hpp"
+#include "sim/physics/sim_backend.hpp"
+#include "sim/physics/urdf_loader.hpp"
+#include "sim/physics/world.hpp"
+#include "sim/robot/motor.hpp"
+#include "sim/robot/profile.hpp"
 
 namespace {
 

@@ -11,10 +11,10 @@
 #include <vector>
 
 #include "bench/support/ratio_reporter.hpp"
-#include "core/obstacle.hpp"
-#include "hardware/arcos/server.hpp"
-#include "robot/profile.hpp"
-#include "session/served_world.hpp"
+#include "sim/core/obstacle.hpp"
+#include "sim/hardware/arcos/server.hpp"
+#include "sim/robot/profile.hpp"
+#include "sim/session/served_world.hpp"
 
 namespace {
 

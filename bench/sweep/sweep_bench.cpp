@@ -14,10 +14,10 @@
 #include <string>
 #include <vector>
 
-#include "experiment/scenario.hpp"
-#include "experiment/tracking_run.hpp"
-#include "session/run_session.hpp"
-#include "session/sweep.hpp"
+#include "sim/experiment/scenario.hpp"
+#include "sim/experiment/tracking_run.hpp"
+#include "sim/session/run_session.hpp"
+#include "sim/session/sweep.hpp"
 
 namespace {
 

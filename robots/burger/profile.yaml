@@ -1,5 +1,5 @@
 # TurtleBot3 Burger-class robot profile (burger.urdf beside it). All values SI (m, rad, s, V, A,
-# N m); every key is required and unknown keys are rejected (robot/profile.cpp). Sources: the
+# N m); every key is required and unknown keys are rejected (sim/robot/profile.cpp). Sources: the
 # ROBOTIS e-manual's TurtleBot3 specifications ("TB3 spec": max 0.22 m/s and 2.84 rad/s, 66 mm
 # wheels, 160 mm track, 11.1 V LiPo) and the Dynamixel XL430-W250 datasheet ("XL430": 12 V,
 # 258.5:1 gear, stall 1.5 N m at 1.4 A, no load 61 rpm, 4096-count absolute encoder).

@@ -234,7 +234,7 @@ exit $rc
   EXPECT_EQ(yaml_value(yaml, "    connect"), "127.0.0.1:" + port.substr(0, port.find('\n')))
       << yaml;
   EXPECT_EQ(yaml_value(yaml, "    name"), "robo-7") << yaml;
-  // serve's defaults for the other two SYNC2 strings (hardware/arcos/packets.hpp, Identity).
+  // serve's defaults for the other two SYNC2 strings (sim/hardware/arcos/packets.hpp, Identity).
   EXPECT_EQ(yaml_value(yaml, "    type"), "Pioneer") << yaml;
   EXPECT_EQ(yaml_value(yaml, "    subtype"), "p3dx-sh") << yaml;
 }

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <string>
 
-#include "robot/profile.hpp"
+#include "sim/robot/profile.hpp"
 #include "tests/support/cli.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/temp_dir.hpp"

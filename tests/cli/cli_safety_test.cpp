@@ -13,8 +13,8 @@
 #include <thread>
 #include <vector>
 
-#include "hardware/arcos/server.hpp"
-#include "hardware/arcos/transport.hpp"
+#include "sim/hardware/arcos/server.hpp"
+#include "sim/hardware/arcos/transport.hpp"
 #include "tests/hardware/arcos_test_robot.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/process.hpp"
@@ -182,7 +182,7 @@ TEST(CliSafety, ServeRobotsAreOnConsecutivePorts) {
     if (ports.size() < 3 && serve.output().find("ddress already in use") != std::string::npos)
       continue;
     ASSERT_EQ(ports, (std::vector<int>{base, base + 1, base + 2})) << serve.output();
-    // serve prints the ports before it installs its signal handlers (apps/cli/cmd_serve.cpp):
+    // serve prints the ports before it installs its signal handlers (sim/cli/cmd_serve.cpp):
     // its "Ctrl-C stops" line comes after them.
     ASSERT_FALSE(serve.wait_for(std::regex("Ctrl-C stops"), 30s).empty()) << serve.output();
     EXPECT_EQ(serve.signal_and_wait(SIGTERM), 0) << serve.output();

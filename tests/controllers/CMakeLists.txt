@@ -35,7 +35,7 @@ foreach(name ${ctl_tests})
 endforeach()
 
 # `tracklab controllers` on its own: the command's source with CLI11, no other command file.
-target_sources(ctl_cli_test PRIVATE ${CMAKE_SOURCE_DIR}/apps/cli/cmd_controllers.cpp)
+target_sources(ctl_cli_test PRIVATE ${CMAKE_SOURCE_DIR}/sim/cli/cmd_controllers.cpp)
 target_link_libraries(ctl_cli_test PRIVATE CLI11::CLI11)
 
 # The out-of-tree example: install the `controllers` component into a scratch prefix, build

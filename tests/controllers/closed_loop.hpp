@@ -9,7 +9,7 @@
 #include <numbers>
 #include <vector>
 
-#include "experiment/controller_plugin.hpp"
+#include "sim/experiment/controller_plugin.hpp"
 
 namespace tracklab::test {
 

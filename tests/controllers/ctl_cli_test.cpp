@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "apps/cli/commands.hpp"
-#include "experiment/controller_plugin.hpp"
+#include "sim/cli/commands.hpp"
+#include "sim/experiment/controller_plugin.hpp"
 
 namespace tracklab {
 namespace {

@@ -10,7 +10,7 @@
 #include <thread>
 #include <vector>
 
-#include "experiment/controller_plugin.hpp"
+#include "sim/experiment/controller_plugin.hpp"
 #include "tests/controllers/closed_loop.hpp"
 
 namespace tracklab {

@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "experiment/controller_plugin.hpp"
+#include "sim/experiment/controller_plugin.hpp"
 #include "tests/support/expect_error.hpp"
 
 namespace tracklab {

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <map>
 
-#include "experiment/controller_plugin.hpp"
+#include "sim/experiment/controller_plugin.hpp"
 
 namespace tracklab {
 namespace {

@@ -5,7 +5,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "experiment/controller_plugin.hpp"
+#include "sim/experiment/controller_plugin.hpp"
 #include "tests/support/expect_error.hpp"
 
 namespace tracklab {

@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "experiment/controller_plugin.hpp"
+#include "sim/experiment/controller_plugin.hpp"
 
 int main(int argc, char** argv) {
   if (argc != 2 && argc != 4) {

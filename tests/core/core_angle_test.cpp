@@ -3,7 +3,7 @@
 
 #include <numbers>
 
-#include "core/angle.hpp"
+#include "sim/core/angle.hpp"
 
 namespace tracklab {
 namespace {

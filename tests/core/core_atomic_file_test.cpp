@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/atomic_file.hpp"
+#include "sim/core/atomic_file.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/temp_dir.hpp"
 

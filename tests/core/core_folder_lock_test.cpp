@@ -13,7 +13,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/folder_lock.hpp"
+#include "sim/core/folder_lock.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace fs = std::filesystem;

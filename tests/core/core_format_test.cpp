@@ -1,6 +1,6 @@
 // format_number must round-trip exactly (the replay guarantee rests on it) and split must keep
 // empty fields (a trailing ':' in a search path, an empty choice).
-#include "core/format.hpp"
+#include "sim/core/format.hpp"
 
 #include <gtest/gtest.h>
 

@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/yaml_keys.hpp"
+#include "sim/core/yaml_keys.hpp"
 
 namespace {
 

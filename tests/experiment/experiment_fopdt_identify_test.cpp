@@ -14,8 +14,8 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "experiment/identify.hpp"
-#include "robot/firmware.hpp"
+#include "sim/experiment/identify.hpp"
+#include "sim/robot/firmware.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/wheel_plant.hpp"
 

@@ -7,7 +7,7 @@
 #include <numbers>
 #include <string>
 
-#include "experiment/metrics.hpp"
+#include "sim/experiment/metrics.hpp"
 
 namespace tracklab {
 namespace {

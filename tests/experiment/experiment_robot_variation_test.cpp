@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "experiment/scenario.hpp"
-#include "robot/profile.hpp"
+#include "sim/experiment/scenario.hpp"
+#include "sim/robot/profile.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace tracklab {

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <string>
 
-#include "core/atomic_file.hpp"
+#include "sim/core/atomic_file.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace tracklab {

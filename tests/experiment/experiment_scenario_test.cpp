@@ -7,8 +7,8 @@
 #include <numbers>
 #include <string>
 
+#include "sim/experiment/scenario.hpp"
 #include "tests/support/temp_dir.hpp"
-#include "experiment/scenario.hpp"
 
 namespace tracklab {
 namespace {

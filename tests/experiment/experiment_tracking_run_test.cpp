@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "experiment/controller_plugin.hpp"
-#include "experiment/tracking_run.hpp"
-#include "experiment/trajectory.hpp"
+#include "sim/experiment/controller_plugin.hpp"
+#include "sim/experiment/tracking_run.hpp"
+#include "sim/experiment/trajectory.hpp"
 
 namespace tracklab {
 namespace {

@@ -8,8 +8,8 @@
 #include <numbers>
 #include <string>
 
+#include "sim/experiment/trajectory.hpp"
 #include "tests/support/temp_dir.hpp"
-#include "experiment/trajectory.hpp"
 
 namespace tracklab {
 namespace {

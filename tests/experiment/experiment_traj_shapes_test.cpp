@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "experiment/trajectory.hpp"
+#include "sim/experiment/trajectory.hpp"
 
 namespace tracklab {
 namespace {

@@ -17,12 +17,12 @@ find_program(TRACKLAB_CLANGXX NAMES clang++ clang++-14)
 if(TRACKLAB_CLANGXX)
   set(fuzz_bin ${CMAKE_BINARY_DIR}/arcos_fuzz)
   set(fuzz_sources ${CMAKE_CURRENT_SOURCE_DIR}/arcos_fuzz.cpp
-      ${CMAKE_SOURCE_DIR}/hardware/arcos/protocol.cpp ${CMAKE_SOURCE_DIR}/hardware/arcos/packets.cpp)
+      ${CMAKE_SOURCE_DIR}/sim/hardware/arcos/protocol.cpp ${CMAKE_SOURCE_DIR}/sim/hardware/arcos/packets.cpp)
   add_custom_command(OUTPUT ${fuzz_bin}
     COMMAND ${TRACKLAB_CLANGXX} -std=c++20 -g -O1 -Wall -Wextra -fsanitize=fuzzer,address,undefined
             -fno-sanitize-recover=undefined -I${CMAKE_SOURCE_DIR} ${fuzz_sources} -o ${fuzz_bin}
-    DEPENDS ${fuzz_sources} ${CMAKE_SOURCE_DIR}/hardware/arcos/protocol.hpp
-            ${CMAKE_SOURCE_DIR}/hardware/arcos/packets.hpp
+    DEPENDS ${fuzz_sources} ${CMAKE_SOURCE_DIR}/sim/hardware/arcos/protocol.hpp
+            ${CMAKE_SOURCE_DIR}/sim/hardware/arcos/packets.hpp
     COMMENT "Building the ARCOS receiver fuzz target with clang++ (libFuzzer)")
   add_custom_target(arcos_fuzz ALL DEPENDS ${fuzz_bin})
   # Runs on a scratch copy so the committed corpus is only ever the seeds.

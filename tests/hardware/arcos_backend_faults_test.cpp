@@ -15,8 +15,8 @@
 #include <thread>
 #include <vector>
 
-#include "hardware/arcos/arcos_backend.hpp"
-#include "hardware/arcos/packets.hpp"
+#include "sim/hardware/arcos/arcos_backend.hpp"
+#include "sim/hardware/arcos/packets.hpp"
 #include "tests/hardware/arcos_raw_client.hpp"
 #include "tests/support/wait.hpp"
 

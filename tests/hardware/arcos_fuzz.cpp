@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <span>
 
-#include "hardware/arcos/packets.hpp"
-#include "hardware/arcos/protocol.hpp"
+#include "sim/hardware/arcos/packets.hpp"
+#include "sim/hardware/arcos/protocol.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace tracklab::arcos;

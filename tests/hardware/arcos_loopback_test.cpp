@@ -11,9 +11,9 @@
 #include <numbers>
 #include <thread>
 
-#include "hardware/arcos/arcos_backend.hpp"
-#include "hardware/arcos/server.hpp"
-#include "hardware/arcos/units.hpp"
+#include "sim/hardware/arcos/arcos_backend.hpp"
+#include "sim/hardware/arcos/server.hpp"
+#include "sim/hardware/arcos/units.hpp"
 #include "tests/hardware/arcos_raw_client.hpp"
 #include "tests/hardware/arcos_test_robot.hpp"
 #include "tests/support/wait.hpp"

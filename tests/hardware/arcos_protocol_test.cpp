@@ -6,9 +6,9 @@
 #include <numbers>
 #include <vector>
 
-#include "hardware/arcos/packets.hpp"
-#include "hardware/arcos/protocol.hpp"
-#include "hardware/arcos/units.hpp"
+#include "sim/hardware/arcos/packets.hpp"
+#include "sim/hardware/arcos/protocol.hpp"
+#include "sim/hardware/arcos/units.hpp"
 
 namespace tracklab::arcos {
 namespace {

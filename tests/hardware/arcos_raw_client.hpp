@@ -11,9 +11,9 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 
-#include "hardware/arcos/packets.hpp"
-#include "hardware/arcos/protocol.hpp"
-#include "hardware/arcos/transport.hpp"
+#include "sim/hardware/arcos/packets.hpp"
+#include "sim/hardware/arcos/protocol.hpp"
+#include "sim/hardware/arcos/transport.hpp"
 
 namespace tracklab::arcos::testing {
 

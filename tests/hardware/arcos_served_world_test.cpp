@@ -13,15 +13,15 @@
 #include <sstream>
 #include <thread>
 
-#include "experiment/scenario.hpp"
-#include "experiment/tracking_run.hpp"
-#include "hardware/arcos/arcos_backend.hpp"
-#include "hardware/arcos/server.hpp"
-#include "hardware/arcos/units.hpp"
-#include "physics/obstacles.hpp"
-#include "robot/profile.hpp"
-#include "session/backends.hpp"
-#include "session/served_world.hpp"
+#include "sim/experiment/scenario.hpp"
+#include "sim/experiment/tracking_run.hpp"
+#include "sim/hardware/arcos/arcos_backend.hpp"
+#include "sim/hardware/arcos/server.hpp"
+#include "sim/hardware/arcos/units.hpp"
+#include "sim/physics/obstacles.hpp"
+#include "sim/robot/profile.hpp"
+#include "sim/session/backends.hpp"
+#include "sim/session/served_world.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace tracklab::arcos {

@@ -12,8 +12,8 @@
 #include <thread>
 #include <vector>
 
-#include "hardware/arcos/arcos_backend.hpp"
-#include "hardware/arcos/server.hpp"
+#include "sim/hardware/arcos/arcos_backend.hpp"
+#include "sim/hardware/arcos/server.hpp"
 #include "tests/hardware/arcos_raw_client.hpp"
 #include "tests/hardware/arcos_test_robot.hpp"
 #include "tests/support/wait.hpp"

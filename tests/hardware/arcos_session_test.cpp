@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "hardware/arcos/server.hpp"
-#include "hardware/arcos/units.hpp"
+#include "sim/hardware/arcos/server.hpp"
+#include "sim/hardware/arcos/units.hpp"
 #include "tests/hardware/arcos_test_robot.hpp"
 
 namespace tracklab::arcos {

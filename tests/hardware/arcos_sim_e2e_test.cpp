@@ -5,12 +5,11 @@
 #include <atomic>
 #include <thread>
 
-#include "hardware/arcos/arcos_backend.hpp"
-#include "hardware/arcos/server.hpp"
-#include "session/served_world.hpp"
-#include "robot/profile.hpp"
+#include "sim/hardware/arcos/arcos_backend.hpp"
+#include "sim/hardware/arcos/server.hpp"
+#include "sim/robot/profile.hpp"
+#include "sim/session/served_world.hpp"
 #include "tests/hardware/arcos_raw_client.hpp"
-
 
 namespace tracklab::arcos {
 namespace {

@@ -9,7 +9,7 @@
 #include <mutex>
 #include <vector>
 
-#include "hardware/arcos/served_robot.hpp"
+#include "sim/hardware/arcos/served_robot.hpp"
 
 namespace tracklab::arcos::testing {
 

@@ -4,7 +4,7 @@
 #include <termios.h>
 #include <unistd.h>
 
-#include "hardware/arcos/transport.hpp"
+#include "sim/hardware/arcos/transport.hpp"
 
 namespace tracklab::arcos {
 namespace {

@@ -13,9 +13,9 @@ if(TRACKLAB_CLANGXX)
   set(urdf_fuzz_bin ${CMAKE_BINARY_DIR}/urdf_fuzz)
   pkg_check_modules(urdf_fuzz_extra REQUIRED assimp tinyxml)  # meshes, <gazebo> blocks
   set(urdf_fuzz_sources ${CMAKE_CURRENT_SOURCE_DIR}/urdf_fuzz.cpp
-      ${CMAKE_SOURCE_DIR}/physics/urdf_loader.cpp ${CMAKE_SOURCE_DIR}/physics/world.cpp
-      ${CMAKE_SOURCE_DIR}/physics/mesh.cpp
-      ${CMAKE_SOURCE_DIR}/core/format.cpp)
+      ${CMAKE_SOURCE_DIR}/sim/physics/urdf_loader.cpp ${CMAKE_SOURCE_DIR}/sim/physics/world.cpp
+      ${CMAKE_SOURCE_DIR}/sim/physics/mesh.cpp
+      ${CMAKE_SOURCE_DIR}/sim/core/format.cpp)
   # The libraries' headers as system headers: their own warnings are not ours to fix.
   get_target_property(urdf_fuzz_eigen Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
   list(TRANSFORM BULLET_INCLUDE_DIRS PREPEND "-isystem" OUTPUT_VARIABLE urdf_fuzz_bullet)
@@ -24,9 +24,9 @@ if(TRACKLAB_CLANGXX)
             -fno-sanitize-recover=undefined -I${CMAKE_SOURCE_DIR} -isystem${urdf_fuzz_eigen}
             ${BULLET_CFLAGS_OTHER} ${urdf_fuzz_bullet} ${URDFDOM_CFLAGS} ${urdf_fuzz_sources} -o ${urdf_fuzz_bin}
             ${BULLET_LDFLAGS} ${URDFDOM_LDFLAGS} ${urdf_fuzz_extra_LDFLAGS}
-    DEPENDS ${urdf_fuzz_sources} ${CMAKE_SOURCE_DIR}/physics/urdf_loader.hpp
-            ${CMAKE_SOURCE_DIR}/physics/world.hpp ${CMAKE_SOURCE_DIR}/core/format.hpp
-            ${CMAKE_SOURCE_DIR}/physics/mesh.hpp
+    DEPENDS ${urdf_fuzz_sources} ${CMAKE_SOURCE_DIR}/sim/physics/urdf_loader.hpp
+            ${CMAKE_SOURCE_DIR}/sim/physics/world.hpp ${CMAKE_SOURCE_DIR}/sim/core/format.hpp
+            ${CMAKE_SOURCE_DIR}/sim/physics/mesh.hpp
     COMMENT "Building the URDF loader fuzz target with clang++ (libFuzzer)")
   add_custom_target(urdf_fuzz ALL DEPENDS ${urdf_fuzz_bin})
   # Runs on a scratch copy so the committed corpus is only ever the seeds.

@@ -12,12 +12,12 @@
 
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 
-#include "physics/mesh.hpp"
-#include "physics/robot_setup.hpp"
-#include "physics/sim_backend.hpp"
-#include "physics/urdf_loader.hpp"
-#include "physics/world.hpp"
 #include "physics_util.hpp"
+#include "sim/physics/mesh.hpp"
+#include "sim/physics/robot_setup.hpp"
+#include "sim/physics/sim_backend.hpp"
+#include "sim/physics/urdf_loader.hpp"
+#include "sim/physics/world.hpp"
 
 namespace tracklab {
 namespace {

@@ -11,9 +11,9 @@
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <btBulletDynamicsCommon.h>
 
-#include "core/angle.hpp"
-#include "physics/sim_backend.hpp"
-#include "physics/world.hpp"
+#include "sim/core/angle.hpp"
+#include "sim/physics/sim_backend.hpp"
+#include "sim/physics/world.hpp"
 #include "tests/physics/physics_util.hpp"
 #include "tests/support/expect_error.hpp"
 

@@ -5,8 +5,8 @@
 
 #include <string>
 
-#include "experiment/identify.hpp"
-#include "physics/sim_backend.hpp"
+#include "sim/experiment/identify.hpp"
+#include "sim/physics/sim_backend.hpp"
 #include "tests/physics/physics_util.hpp"
 
 namespace tracklab {

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "robot/motor.hpp"
-#include "physics/urdf_loader.hpp"
-#include "physics/world.hpp"
+#include "sim/physics/urdf_loader.hpp"
+#include "sim/physics/world.hpp"
+#include "sim/robot/motor.hpp"
 #include "tests/physics/physics_util.hpp"
 
 namespace tracklab {

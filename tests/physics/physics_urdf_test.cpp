@@ -9,8 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "physics/urdf_loader.hpp"
-#include "physics/world.hpp"
+#include "sim/physics/urdf_loader.hpp"
+#include "sim/physics/world.hpp"
 #include "tests/physics/physics_util.hpp"
 #include "tests/support/expect_error.hpp"
 

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "physics/sim_backend.hpp"
-#include "physics/urdf_loader.hpp"
+#include "sim/physics/sim_backend.hpp"
+#include "sim/physics/urdf_loader.hpp"
 #include "tests/physics/physics_util.hpp"
 
 namespace tracklab {

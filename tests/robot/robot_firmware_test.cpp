@@ -9,8 +9,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "robot/firmware.hpp"
-#include "robot/profile.hpp"
+#include "sim/robot/firmware.hpp"
+#include "sim/robot/profile.hpp"
 #include "tests/support/wheel_plant.hpp"
 
 using namespace tracklab;

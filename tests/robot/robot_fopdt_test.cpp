@@ -6,7 +6,7 @@
 #include <random>
 #include <stdexcept>
 
-#include "robot/fopdt.hpp"
+#include "sim/robot/fopdt.hpp"
 
 using namespace tracklab;
 

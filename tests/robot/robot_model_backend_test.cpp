@@ -6,7 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "robot/model_backend.hpp"
+#include "sim/robot/model_backend.hpp"
 
 using namespace tracklab;
 

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "robot/profile.hpp"
+#include "sim/robot/profile.hpp"
 
 namespace tracklab {
 namespace {

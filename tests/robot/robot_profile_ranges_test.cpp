@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "robot/profile.hpp"
+#include "sim/robot/profile.hpp"
 #include "tests/support/profile_copy.hpp"
 
 namespace fs = std::filesystem;

@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "robot/profile.hpp"
+#include "sim/robot/profile.hpp"
 #include "tests/support/files.hpp"
 
 namespace fs = std::filesystem;

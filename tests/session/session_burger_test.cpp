@@ -6,11 +6,11 @@
 #include <cmath>
 #include <string>
 
-#include "experiment/identify.hpp"
-#include "experiment/scenario.hpp"
-#include "experiment/tracking_run.hpp"
-#include "physics/sim_backend.hpp"
-#include "session/run_session.hpp"
+#include "sim/experiment/identify.hpp"
+#include "sim/experiment/scenario.hpp"
+#include "sim/experiment/tracking_run.hpp"
+#include "sim/physics/sim_backend.hpp"
+#include "sim/session/run_session.hpp"
 
 namespace tracklab {
 namespace {

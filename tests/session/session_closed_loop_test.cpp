@@ -5,9 +5,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "experiment/scenario.hpp"
-#include "experiment/tracking_run.hpp"
-#include "physics/sim_backend.hpp"
+#include "sim/experiment/scenario.hpp"
+#include "sim/experiment/tracking_run.hpp"
+#include "sim/physics/sim_backend.hpp"
 
 namespace tracklab {
 namespace {

@@ -10,10 +10,10 @@
 #include <stdexcept>
 #include <string>
 
-#include "experiment/scenario.hpp"
-#include "robot/model_backend.hpp"
-#include "session/backends.hpp"
-#include "session/run_session.hpp"
+#include "sim/experiment/scenario.hpp"
+#include "sim/robot/model_backend.hpp"
+#include "sim/session/backends.hpp"
+#include "sim/session/run_session.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/temp_dir.hpp"
 

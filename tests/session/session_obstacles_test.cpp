@@ -5,10 +5,10 @@
 #include <cmath>
 #include <fstream>
 
-#include "experiment/scenario.hpp"
-#include "experiment/tracking_run.hpp"
-#include "physics/sim_backend.hpp"
-#include "session/backends.hpp"
+#include "sim/experiment/scenario.hpp"
+#include "sim/experiment/tracking_run.hpp"
+#include "sim/physics/sim_backend.hpp"
+#include "sim/session/backends.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace tracklab {

@@ -1,6 +1,6 @@
 // The report page (session/report): escaping, relative links, missing files left out, the
 // comparison's table beside the paper's, written atomically.
-#include "session/report.hpp"
+#include "sim/session/report.hpp"
 
 #include <gtest/gtest.h>
 

@@ -6,9 +6,9 @@
 #include <stdexcept>
 #include <string>
 
-#include "experiment/scenario.hpp"
-#include "physics/sim_backend.hpp"
-#include "session/backends.hpp"
+#include "sim/experiment/scenario.hpp"
+#include "sim/physics/sim_backend.hpp"
+#include "sim/session/backends.hpp"
 
 namespace tracklab {
 namespace {

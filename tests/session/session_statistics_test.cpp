@@ -5,7 +5,7 @@
 #include <limits>
 #include <vector>
 
-#include "session/statistics.hpp"
+#include "sim/session/statistics.hpp"
 
 namespace tracklab::session {
 namespace {

@@ -1,7 +1,7 @@
 // tracklab tune's library: the objective parser, the penalty, and the search over a stand-in
 // runner whose metrics are a known function of the gains (the minimum is where the equations put
 // it), then over the Bullet robot on short runs.
-#include "session/tune.hpp"
+#include "sim/session/tune.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,8 +9,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "experiment/controller_plugin.hpp"
-#include "session/params_file.hpp"
+#include "sim/experiment/controller_plugin.hpp"
+#include "sim/session/params_file.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace tracklab::session {

@@ -8,7 +8,7 @@
 #include <string>
 #include <system_error>
 
-#include "core/atomic_file.hpp"
+#include "sim/core/atomic_file.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/temp_dir.hpp"

@@ -1,0 +1,297 @@
+#include "sim/cli/options.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <charconv>
+#include <chrono>
+#include <climits>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <optional>
+#include <stdexcept>
+
+#include "sim/session/params_file.hpp"
+
+namespace tracklab::cli {
+
+namespace {
+
+// Written by the handler, read by the watcher thread: a lock-free atomic is signal-safe.
+std::atomic<bool> g_signalled{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+struct sigaction g_old_int, g_old_term, g_old_hup;
+
+extern "C" void on_signal(int) {
+  g_signalled.store(true);
+}
+
+}  // namespace
+
+namespace {
+
+constexpr const char* kNumberCheck = "tracklab-number";  // the name of number_in's validators
+
+std::string bound(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", x);
+  return buf;
+}
+
+// "a number >= 0", "a number > 0", "a number from 1 to 64", "a whole number >= 1".
+std::string expected(const char* what, double min, double max, bool min_open) {
+  std::string e = std::string("expected ") + what;
+  const bool low = min > -HUGE_VAL && min != double(LLONG_MIN),
+             high = max < HUGE_VAL && max != double(LLONG_MAX);
+  if (low && high && !min_open) return e + " from " + bound(min) + " to " + bound(max);
+  if (low) e += std::string(min_open ? " > " : " \u2265 ") + bound(min);
+  if (high) e += std::string(low ? " and" : "") + " \u2264 " + bound(max);
+  return e;
+}
+
+std::optional<double> parse_double(const std::string& text) {
+  double v = 0;
+  const char* b = text.data();
+  const char* e = b + text.size();
+  if (b != e && *b == '+') ++b;
+  const auto [end, ec] = std::from_chars(b, e, v);
+  if (b == e || ec != std::errc() || end != e) return std::nullopt;
+  return v;
+}
+
+}  // namespace
+
+CLI::Validator number_in(double min, double max, bool min_open) {
+  const std::string want = expected("a number", min, max, min_open);
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        const auto v = parse_double(text);
+        if (!v || !std::isfinite(*v) || *v < min || *v > max || (min_open && *v == min))
+          return want + ", got " + text;
+        return {};
+      },
+      want.substr(9), kNumberCheck);
+}
+
+CLI::Validator whole_number_in(long long min, long long max) {
+  const std::string want = expected("a whole number", double(min), double(max), false);
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        long long v = 0;
+        const char* b = text.data();
+        const char* e = b + text.size();
+        if (b != e && *b == '+') ++b;
+        const auto [end, ec] = std::from_chars(b, e, v);
+        if (b == e || ec != std::errc() || end != e || v < min || v > max)
+          return want + ", got " + text;
+        return {};
+      },
+      want.substr(9), kNumberCheck);
+}
+
+void check_numeric_flags(CLI::App& app) {
+  for (CLI::Option* o : app.get_options()) {
+    const std::string type = o->get_type_name();
+    // A range check added by the command already says what it expects.
+    try {
+      o->get_validator(kNumberCheck);
+      continue;
+    } catch (const CLI::OptionNotFound&) {
+    }
+    if (type == "FLOAT")
+      o->check(number_in(-HUGE_VAL));
+    else if (type == "INT")
+      o->check(whole_number_in(LLONG_MIN));
+    else if (type == "UINT")
+      o->check(whole_number_in(0));
+  }
+  for (CLI::App* sub : app.get_subcommands({})) check_numeric_flags(*sub);
+}
+
+std::string parse_error_message(const CLI::ParseError& e) {
+  std::string what = e.what();
+  // CLI11's wording for a value it could not convert: "Could not convert: --fps = abc".
+  const std::string prefix = "Could not convert: ";
+  if (what.starts_with(prefix)) {
+    what.erase(0, prefix.size());
+    const auto eq = what.find(" = ");
+    if (eq != std::string::npos)
+      return what.substr(0, eq) + ": expected a number, got '" + what.substr(eq + 3) + "'";
+  }
+  return what;
+}
+
+std::string name_flags_in(const ScenarioFlags& f, const std::string& message) {
+  std::string m = message;
+  auto rename = [&](const std::string& key, const std::string& value, const std::string& flag) {
+    if (value.empty()) return;
+    for (const std::string& internal :
+         {"--set " + key + "=" + value + ": " + key, "--set " + key + "=" + value}) {
+      for (auto at = m.find(internal); at != std::string::npos; at = m.find(internal))
+        m.replace(at, internal.size(), flag + " " + value);
+    }
+  };
+  rename("controller.name", f.controller, "--controller");
+  rename("trajectory.name", f.trajectory, "--trajectory");
+  // The plugin host names the plugin but not where it was asked for.
+  if (!f.controller.empty() && m.find("--controller") == std::string::npos &&
+      (m.starts_with("controller '" + f.controller + "'") || m.starts_with("controller file ")))
+    m = "--controller " + f.controller + ": " + m;
+  return m;
+}
+
+void add_recording_options(CLI::App& cmd, session::RecordingOptions& o) {
+  cmd.add_option("--video", o.video, "Record an MP4 (H.264) of the run in simulated time");
+  cmd.add_option("--snapshot", o.snapshots,
+                 "T:FILE.png or T:FILE.jpg - write the frame at simulated time T");
+  cmd.add_option("--camera", o.camera,
+                 "top-down | follow[:N] | chase[:N] | fixed:PX,PY,PZ:TX,TY,TZ")
+      ->capture_default_str();
+  cmd.add_option("--resolution", o.resolution, "Video and snapshot size, WxH (even numbers)")
+      ->capture_default_str();
+  cmd.add_option("--fps", o.fps, "Video frames per simulated second")
+      ->check(whole_number_in(1, 1000))
+      ->capture_default_str();
+  cmd.add_flag("!--no-plots", o.plots, "Do not draw the figures beside the logs");
+}
+
+void add_scenario_flags(CLI::App& cmd, ScenarioFlags& f, bool controller) {
+  cmd.add_option("--config", f.config, "Scenario YAML (worlds/*.yaml, or a run's run.yaml)")
+      ->check(CLI::ExistingFile);
+  if (controller) cmd.add_option("--controller", f.controller, "Controller plugin name or path");
+  cmd.add_option("--trajectory", f.trajectory,
+                 "square | circle | lemniscate | figure-eight | line | csv:FILE");
+  cmd.add_option("--duration", f.duration, "Seconds to run (default: one lap)")
+      ->check(number_in(0, HUGE_VAL, true));
+  cmd.add_option("--params", f.params,
+                 "Controller parameters from a file (tune's tuned.yaml), before --set; repeatable "
+                 "for several controllers")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--set", f.set, "Override a scenario key: a.b=value (repeatable)");
+}
+
+namespace {
+
+std::vector<std::string> flag_overrides(const ScenarioFlags& f) {
+  if (std::isnan(f.duration)) throw std::runtime_error("--duration: expected a number of seconds");
+  std::vector<std::string> o;
+  if (!f.controller.empty()) o.push_back("controller.name=" + f.controller);
+  if (!f.trajectory.empty()) o.push_back("trajectory.name=" + f.trajectory);
+  if (f.duration > 0) o.push_back(session::set_number("duration", f.duration));
+  if (!f.backend.empty()) o.push_back("backend=" + f.backend);
+  return o;
+}
+
+}  // namespace
+
+std::vector<std::string> scenario_overrides(const ScenarioFlags& f) {
+  std::vector<std::string> o = flag_overrides(f);
+  if (!f.params.empty()) {
+    // The run's controller, as the config, the flags and --set make it (a cheap YAML read).
+    std::vector<std::string> all = o;
+    all.insert(all.end(), f.set.begin(), f.set.end());
+    const std::string controller = load_scenario(f.config, all).controller.name;
+    for (const std::string& file : f.params) {
+      const session::ParamsFile p = session::load_params_file(file);
+      session::check_params_controller(p, controller);
+      const auto po = session::params_overrides(p);
+      o.insert(o.end(), po.begin(), po.end());
+    }
+  }
+  o.insert(o.end(), f.set.begin(), f.set.end());
+  return o;
+}
+
+std::vector<std::string> scenario_overrides(
+    const ScenarioFlags& f, std::map<std::string, ControllerParams>& per_controller) {
+  std::vector<std::string> o = flag_overrides(f);
+  o.insert(o.end(), f.set.begin(), f.set.end());
+  for (const std::string& file : f.params) {
+    const session::ParamsFile p = session::load_params_file(file);
+    if (per_controller.count(p.controller))
+      throw std::runtime_error("--params " + file + ": a second file for '" + p.controller + "'");
+    ControllerParams& values = per_controller[p.controller];
+    for (const auto& [k, v] : p.values) values[k] = v;
+  }
+  // An explicit --set controller.<k> comes after the files, so it wins.
+  for (const std::string& s : f.set)
+    if (s.rfind("controller.", 0) == 0 && s.find('=') != std::string::npos)
+      for (auto& [_, values] : per_controller) values.erase(s.substr(11, s.find('=') - 11));
+  return o;
+}
+
+Interrupts::Interrupts() {
+  g_signalled.store(false);
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &g_old_int);
+  sigaction(SIGTERM, &sa, &g_old_term);
+  // A closed terminal or ssh session (SIGHUP) must stop the robot and keep the outputs too,
+  // unless the user asked for the run to outlive it (nohup, or a parent that ignores SIGHUP).
+  sigaction(SIGHUP, nullptr, &g_old_hup);
+  if (g_old_hup.sa_handler != SIG_IGN) sigaction(SIGHUP, &sa, nullptr);
+  watcher_ = std::jthread([this](std::stop_token self) {
+    while (!self.stop_requested()) {
+      if (g_signalled.load()) {
+        source_.request_stop();
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  });
+}
+
+Interrupts::~Interrupts() {
+  watcher_.request_stop();
+  watcher_.join();
+  sigaction(SIGINT, &g_old_int, nullptr);
+  sigaction(SIGTERM, &g_old_term, nullptr);
+  sigaction(SIGHUP, &g_old_hup, nullptr);
+}
+
+ProgressBar::ProgressBar(std::string label, bool lines)
+    : label_(std::move(label)), tty_(::isatty(STDERR_FILENO) == 1), lines_(lines) {}
+
+ProgressBar::~ProgressBar() {
+  if (tty_ && last_ >= 0) std::fputs("\n", stderr);
+}
+
+void ProgressBar::update(double done, double total, const std::string& detail) {
+  if (!(total > 0)) return;
+  const double f = std::min(1.0, std::max(0.0, done / total));
+  if (!tty_) {
+    if (!lines_) return;
+    // Not a terminal (a log, CI): one line per 10 %, so long work still shows it is alive.
+    const int tenth = static_cast<int>(f * 10);
+    if (tenth == last_) return;
+    last_ = tenth;
+    std::fprintf(stderr, "%s: %d%% (%g / %g)%s%s\n", label_.c_str(), tenth * 10, done, total,
+                 detail.empty() ? "" : ", ", detail.c_str());
+    return;
+  }
+  const int width = 30;
+  const int filled = static_cast<int>(width * f);
+  if (filled == last_ && detail.empty()) return;
+  last_ = filled;
+  std::fprintf(stderr, "\r%-16s [%-*s] %g / %g %s\033[K", label_.c_str(), width,
+               std::string(filled, '#').c_str(), done, total, detail.c_str());
+  std::fflush(stderr);
+}
+
+OutputFolder::OutputFolder(const std::filesystem::path& dir)
+    : dir_(dir), created_(!std::filesystem::exists(dir)), lock_(session::prepare_output_dir(dir)) {}
+
+OutputFolder::~OutputFolder() {
+  if (keep_) return;
+  lock_.release();  // its file goes with it
+  std::error_code ec;
+  if (created_ && std::filesystem::is_empty(dir_, ec)) std::filesystem::remove(dir_, ec);
+}
+
+session::RunControl run_control(const Interrupts& interrupts, ProgressBar& bar) {
+  return {interrupts.token(), bar.callback()};
+}
+
+}  // namespace tracklab::cli

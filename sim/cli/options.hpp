@@ -1,0 +1,127 @@
+// What the commands share at the edge: the recording flags, the flags that become scenario
+// overrides, Ctrl-C as a stop request, and the terminal's progress bar.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <climits>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+#include <stop_token>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "sim/session/recording.hpp"
+#include "sim/session/run_session.hpp"
+
+namespace tracklab::cli {
+
+// A flag's value must be a number within [min, max] (`min_open`: > min). The message names
+// what was expected in plain words: "expected a number > 0, got -1".
+CLI::Validator number_in(double min, double max = HUGE_VAL, bool min_open = false);
+// The same for a whole number (counts, seeds, pixels): "expected a whole number >= 1, got 2.5".
+CLI::Validator whole_number_in(long long min, long long max = LLONG_MAX);
+// Every numeric option of `app` and its subcommands that has no range of its own gets a check
+// that its value is a number (a whole number for integer options): a typo reads "--v-step:
+// expected a number, got 'abc'", not CLI11's conversion error.
+void check_numeric_flags(CLI::App& app);
+// A command-line parse error in the project's words (no CLI11 internals), for main's
+// "tracklab: error: ..." line.
+std::string parse_error_message(const CLI::ParseError& error);
+
+// --video, --snapshot, --camera, --resolution, --fps, --no-plots.
+void add_recording_options(CLI::App& cmd, session::RecordingOptions& options);
+
+// The flags every run-like command has, which become --set overrides.
+struct ScenarioFlags {
+  std::string config, controller, trajectory, backend;
+  double duration = 0;
+  std::vector<std::string> set;
+  std::vector<std::string> params;  // --params FILE (a tuned.yaml), repeatable
+};
+// `message` with the internal override of a flag (--set controller.name=X) named as the flag the
+// user typed (--controller X, --trajectory Y); an error from the plugin host about the
+// --controller plugin gets "--controller X: " in front.
+std::string name_flags_in(const ScenarioFlags& flags, const std::string& message);
+// Runs fn (loading a scenario, preparing a run) and rethrows its error through name_flags_in.
+template <class F>
+auto naming_flags(const ScenarioFlags& flags, F&& fn) -> decltype(fn()) {
+  try {
+    return fn();
+  } catch (const std::exception& e) {
+    const std::string named = name_flags_in(flags, e.what());
+    if (named == e.what()) throw;
+    throw std::runtime_error(named);
+  }
+}
+
+// Adds --config, --trajectory, --duration, --params and --set (and --controller when
+// `controller`).
+void add_scenario_flags(CLI::App& cmd, ScenarioFlags& flags, bool controller);
+// The flags as overrides "key=value": the --params files' values, then the explicit --set ones.
+// Each params file must be for the run's controller (--controller, or the one the config and
+// --set give). Throws on a NaN duration or a params file for another controller.
+std::vector<std::string> scenario_overrides(const ScenarioFlags& flags);
+// The same without the params files, and those read, for a command that applies each file only
+// to its own controller (compare, reproduce). Throws on two files for one controller.
+std::vector<std::string> scenario_overrides(
+    const ScenarioFlags& flags, std::map<std::string, ControllerParams>& per_controller);
+
+// SIGINT, SIGTERM and SIGHUP, from construction on, request a stop on token(); the previous
+// handlers come back on destruction. One at a time per process.
+class Interrupts {
+ public:
+  Interrupts();
+  ~Interrupts();
+  Interrupts(const Interrupts&) = delete;
+  Interrupts& operator=(const Interrupts&) = delete;
+  std::stop_token token() const { return source_.get_token(); }
+  bool requested() const { return source_.stop_requested(); }
+
+ private:
+  std::stop_source source_;
+  std::jthread watcher_;  // turns the handler's flag into a stop request (not signal-safe itself)
+};
+
+// A one-line progress bar on stderr when it is a terminal; otherwise a line every 10 % with
+// `lines`, nothing without.
+class ProgressBar {
+ public:
+  explicit ProgressBar(std::string label, bool lines = false);
+  ~ProgressBar();
+  // done out of total, with `detail` (e.g. "3 failed, 1:20 left") after the bar.
+  void update(double done, double total, const std::string& detail = {});
+  // As a session::RunControl::progress callback.
+  auto callback() {
+    return [this](double done, double total) { update(done, total); };
+  }
+
+ private:
+  std::string label_;
+  bool tty_, lines_;
+  int last_ = -1;
+};
+
+// RunControl from Ctrl-C and a progress bar.
+session::RunControl run_control(const Interrupts& interrupts, ProgressBar& bar);
+
+// A command's --out folder, locked from before anything is connected or run until the command's
+// last file (the report page included) is written. Destroyed without keep(): the lock goes, and
+// the folder too if this command created it and left it empty (a refused command leaves nothing).
+class OutputFolder {
+ public:
+  explicit OutputFolder(const std::filesystem::path& dir);
+  ~OutputFolder();
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+  void keep() { keep_ = true; }        // the command got as far as writing outputs
+  void release() { lock_.release(); }  // before removing what the command itself made
+
+ private:
+  std::filesystem::path dir_;
+  bool created_, keep_ = false;
+  FolderLock lock_;
+};
+
+}  // namespace tracklab::cli

@@ -1,0 +1,109 @@
+// The real robot (or any ARCOS server) as a tracklab::Backend: handshake, ENABLE, VEL + RVEL each
+// control period, PULSE, the cycle chained to the motor reports, a stop on every exit path.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "sim/core/backend.hpp"
+#include "sim/hardware/arcos/packets.hpp"
+#include "sim/hardware/arcos/protocol.hpp"
+#include "sim/hardware/arcos/transport.hpp"
+
+namespace tracklab::arcos {
+
+// Connection lost, handshake failed, or the robot went silent.
+struct ArcosError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct ArcosOptions {
+  std::string connect = "localhost:8101";  // TCP HOST:PORT, used when `serial` is empty
+  std::string serial;                      // serial device, e.g. /dev/ttyUSB0
+  int baud = 9600;                         // initial serial rate
+  int host_baud = 0;                       // > 0: switch to it by HOSTBAUD if CONFIG allows
+  double report_timeout = 0.5;             // s without a motor report: stop, throw ArcosError
+  double handshake_timeout = 1.0;          // s to wait for each SYNC reply
+  int handshake_attempts = 4;              // restarts at SYNC0 before giving up
+  double config_timeout = 1.0;             // s to wait for the CONFIG packet
+  double pulse_period = 0.5;               // s of robot time between PULSEs
+  bool reset_odometry = true;              // SETO after the handshake: odometry starts at 0
+  double v_max = 0, w_max = 0;             // m/s, rad/s: further caps below CONFIG's (0 = none)
+  bool dry_run = false;                    // print the packets, decoded; open nothing
+  bool lockstep = false;  // `serve --lockstep`: STEP after each period (others ignore it)
+  std::function<void(const std::string&)> print;  // dry-run and log lines; default: stderr
+};
+
+class ArcosBackend : public Backend {
+ public:
+  // Opens options.serial or options.connect and runs the handshake; throws ArcosError.
+  explicit ArcosBackend(ArcosOptions options);
+  // Same over an already open stream (a pty, a socket).
+  ArcosBackend(std::unique_ptr<Transport> transport, ArcosOptions options);
+  ~ArcosBackend() override;  // stop()
+  ArcosBackend(const ArcosBackend&) = delete;
+  ArcosBackend& operator=(const ArcosBackend&) = delete;
+
+  std::string name() const override;
+  RobotLimits limits() const override { return limits_; }
+  double step_period() const override { return sip_cycle_; }  // s, CONFIG's SIP cycle
+  std::string step_name() const override { return "motor-report cycles"; }
+  RobotReport read() override { return report_; }
+  void write(const Twist2& command) override;  // clamped, then VEL and RVEL
+  // Waits for the motor reports covering `period` (at least one); t advances by SIP cycles.
+  void advance(double period) override;
+  void stop() noexcept override;  // VEL 0, RVEL 0, ENABLE 0, CLOSE; idempotent
+  // Any other ARCOS command as the robot takes it (MOVE 1000, HEAD 90, SONAR 0, ...), for
+  // programs beyond (v, w): sent now, counts as this period's write. Throws after stop().
+  void send_command(std::uint8_t id, int value);
+  const MotorReport& last_sip() const { return last_sip_; }  // sonar, bumpers, flags as sent
+  std::string stop_error() const override { return stop_error_; }
+
+  struct Stats {
+    std::uint64_t reports = 0;        // SIPs decoded
+    std::uint64_t other_packets = 0;  // valid packets that were not SIPs
+    std::uint64_t bad_reports = 0;    // SIP type, undecodable body
+    Receiver::Stats rx;               // bad checksums, bad COUNTs, dropped bytes
+    std::uint64_t sent = 0;           // packets sent (or printed in a dry run)
+  };
+  Stats stats() const;
+  const ConfigPacket& config() const { return config_; }
+  const Identity& identity() const { return identity_; }
+  bool stopped() const { return stopped_; }
+
+ private:
+  void connect();
+  void handshake();
+  void send(const std::vector<std::uint8_t>& frame);
+  std::optional<Packet> receive(std::chrono::steady_clock::time_point deadline);
+  void take_report(const MotorReport& m);
+  [[noreturn]] void fail(const std::string& why);
+
+  ArcosOptions opt_;
+  std::unique_ptr<Transport> io_;
+  Receiver rx_;
+  Identity identity_;
+  ConfigPacket config_;
+  RobotLimits limits_;
+  RobotReport report_;
+  MotorReport last_sip_;
+  Stats stats_;
+  double sip_cycle_ = 0.1;
+  double distance_factor_ = 1.0;
+  std::uint64_t sip_count_ = 0;
+  bool have_pos_ = false;
+  std::uint16_t last_x_ = 0, last_y_ = 0;
+  std::int64_t x_units_ = 0, y_units_ = 0;
+  bool wrote_this_period_ = false;
+  double last_pulse_ = -1e9;
+  bool stopped_ = false;
+  std::string link_lost_;   // why the link failed, once a read or write on it has
+  std::string stop_error_;  // why stop() could not reach the robot
+  bool handshaking_ = false;
+};
+
+}  // namespace tracklab::arcos

@@ -1,0 +1,98 @@
+#include "sim/session/backends.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "sim/hardware/arcos/arcos_backend.hpp"
+#include "sim/physics/sim_backend.hpp"
+#include "sim/robot/model_backend.hpp"
+
+namespace tracklab::session {
+
+std::unique_ptr<Backend> make_backend(const Scenario& s, const Pose2& start_pose,
+                                      const BackendOptions& options) {
+  if (s.backend == "sim") {
+    if (!options.serial.empty() || !options.connect.empty() || options.dry_run)
+      throw std::runtime_error("--serial, --connect and --dry-run are for --backend arcos");
+    SimOptions sim;
+    sim.world.floor.friction = s.world.floor_friction;
+    sim.robot.start = start_pose;
+    sim.robot.body.mass_scale = s.robot.mass_scale;
+    sim.robot.body.inertia_scale = s.robot.inertia_scale;
+    sim.robot.body.payload_mass = s.robot.payload.mass;
+    sim.robot.body.payload_position = {s.robot.payload.x, s.robot.payload.y, s.robot.payload.z};
+    sim.robot.wheel_radius_scale = s.robot.wheel_radius_scale;
+    sim.obstacles = world_obstacles(s);
+    return std::make_unique<SimBackend>(load_robot_profile(s), sim);
+  }
+  // Obstacles exist only in the Bullet world: the model has no body to stop, and a real robot's
+  // (or a served one's) walls are where that robot is.
+  if (s.backend != "sim" && (!s.world.obstacles.empty() || !s.world.map.empty())) {
+    const std::string key = s.world.map.empty() ? "world.obstacles.0.shape" : "world.map";
+    throw std::runtime_error(s.origin(key) + ": " + key.substr(0, key.find(".0")) +
+                             ": obstacles need --backend sim (the " + s.backend +
+                             " backend has no Bullet world; give them to `tracklab serve "
+                             "--world` for a served robot)");
+  }
+  if (s.backend == "model") {
+    if (!options.serial.empty() || !options.connect.empty() || options.dry_run)
+      throw std::runtime_error("--serial, --connect and --dry-run are for --backend arcos");
+    // The paper's plant: the robot's FOPDT models (the profile's, or --models FILE's) as the
+    // robot itself. Body keys (masses, payload, wheel radius) have no meaning for it.
+    for (const std::string& k : robot_variation_keys(s))
+      if (!k.starts_with("robot.models.") && !k.starts_with("robot.firmware."))
+        throw std::runtime_error(s.origin(k) + ": " + k +
+                                 ": the model backend has no body to vary (it takes "
+                                 "robot.models.* and robot.firmware.*); use --backend sim");
+    RobotProfile profile = load_robot_profile(s);
+    std::tie(profile.linear, profile.angular) = load_models(s, options.models);
+    try {
+      return std::make_unique<ModelBackend>(profile, s.model, start_pose);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(e.what());
+    }
+  }
+  if (s.backend == "arcos") {
+    // A real robot is what it is: a scenario that changes it cannot be run on one.
+    if (const std::vector<std::string> keys = robot_variation_keys(s); !keys.empty()) {
+      std::string list;
+      for (const std::string& k : keys) list += (list.empty() ? "" : ", ") + k;
+      throw std::runtime_error(s.origin(keys.front()) + ": " + list +
+                               ": the arcos backend drives a real robot, which cannot be varied; "
+                               "remove the robot variation keys or use --backend sim");
+    }
+    arcos::ArcosOptions arcos;
+    if (!options.connect.empty()) arcos.connect = options.connect;
+    arcos.serial = options.serial;
+    arcos.lockstep = options.lockstep;
+    arcos.dry_run = options.dry_run;
+    return std::make_unique<arcos::ArcosBackend>(arcos);
+  }
+  throw std::runtime_error("backend: unknown backend '" + s.backend +
+                           "' (expected sim, model or arcos)");
+}
+
+void check_period(Backend& backend, double T) {
+  const double step = backend.step_period();
+  const double n = T / step;
+  if (std::llround(n) < 1 || std::abs(n - std::llround(n)) > 1e-6) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "T: %g s is not a whole number of the robot's %s (%g s)", T,
+                  backend.step_name().c_str(), step);
+    throw std::runtime_error(buf);
+  }
+}
+
+std::unique_ptr<Backend> make_sim_backend(const RobotProfile& profile, double floor_friction,
+                                          const Pose2& start) {
+  SimOptions sim;
+  sim.world.floor.friction = floor_friction;
+  sim.robot.start = start;
+  return std::make_unique<SimBackend>(profile, sim);
+}
+
+}  // namespace tracklab::session

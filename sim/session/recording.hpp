@@ -1,0 +1,57 @@
+// Video, snapshots and figures of runs: the app's bridge from the simulation to render/. Opened
+// (and every option checked) before the robots move; finished on every exit path, so an
+// interrupted run still leaves a playable video.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <filesystem>
+#include "sim/experiment/tracking_run.hpp"
+
+namespace tracklab::session {
+
+struct PreparedRun;
+
+struct RecordingOptions {
+  std::string video;                    // --video FILE.mp4
+  std::vector<std::string> snapshots;   // --snapshot T:FILE.png
+  std::string camera = "top-down";      // --camera top-down | follow | chase | fixed:P:T
+  std::string resolution = "1280x720";  // --resolution WxH
+  int fps = 30;                         // --fps
+  bool plots = true;                    // figures beside the logs (--no-plots to skip)
+};
+
+class Recording {
+ public:
+  // Validates every option and opens the video; throws before any run starts. The runs must
+  // outlive the recording.
+  Recording(const RecordingOptions& options, std::vector<PreparedRun*> runs);
+  ~Recording();
+  Recording(const Recording&) = delete;
+  Recording& operator=(const Recording&) = delete;
+
+  // Whether the runs' periods must pass through advance() (video or snapshots asked for).
+  bool captures() const;
+  // Notes run i's row (trails, HUD).
+  void on_row(std::size_t i, const LogRow& row);
+  // Lets one control period pass on every run's backend together, in physics steps, taking the
+  // frames and snapshots that fall inside it.
+  void advance(double period);
+  // Flushes and finalises the video; idempotent.
+  void finish();
+  // Figures of finished runs written into each run's folder (and `compare_dir` for several).
+  void plot(const std::vector<std::filesystem::path>& run_dirs,
+            const std::filesystem::path& compare_dir);
+  std::vector<std::string> files() const;  // what was written, for the user
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Removes the figures Recording::plot draws (xy, speeds, errors; PNG and SVG) from dir, if there.
+void remove_figures(const std::filesystem::path& dir);
+
+}  // namespace tracklab::session

@@ -1,0 +1,127 @@
+// Batch experiments as plain functions over a spec (cf. Drake's MonteCarloSimulation): one run of
+// a sweep point, the same over many points on threads or elsewhere, and the whole sweep with its
+// outputs (runs.csv, summary.csv, sweep.yaml, figures) that loses nothing when interrupted.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <stop_token>
+#include <string>
+#include <vector>
+
+#include "sim/experiment/metrics.hpp"
+#include "sim/session/statistics.hpp"
+#include "sim/session/sweep_spec.hpp"
+
+namespace tracklab::session {
+
+// metrics.json flattened: "ise.truth.e_x" -> value, every number of the file, sorted by name.
+std::map<std::string, double> flatten_metrics(const Metrics& metrics);
+
+// What one run of a sweep gave: a row of runs.csv.
+struct SweepRow {
+  SweepPoint point;
+  std::string status;  // "complete", "failed" (controller or backend error, diverged robot)
+  std::string error;   // empty unless failed
+  std::map<std::string, double> metrics;  // flatten_metrics(); empty when the run never started
+};
+
+// How one point is run, the same on every worker and rank.
+struct PointOptions {
+  std::optional<std::filesystem::path> models;  // `tracklab identify` YAML, as for run
+  // When set (and keep is not "none"), a run writes log.csv, metrics.json, run.yaml into
+  // runs_dir/<index>.running, renamed to runs_dir/<index> if kept, else deleted.
+  std::filesystem::path runs_dir;
+  std::string keep = "none";  // which runs keep their folder: all | failed | none
+  // A complete run whose robot got farther than this from its reference at some period (ground
+  // truth when there is one) is "failed" as diverged. On the paper's 4 m square (diagonal
+  // 5.7 m) stable lacr gains stay within 0.6 m and a limit-cycling pair within 2 m, while
+  // k3/k4 = 0.9/0.7 loses the course at 6.2 m; 5 m sits between.
+  double diverged_position_error = 5;  // m
+  std::stop_token stop;                // ends the run early; its row is then not reported
+};
+
+// Loads spec.config with overrides(spec, point), prepares and executes the run. Never throws:
+// a bad value or a failing run is a row with status "failed" and the error; a run ended by
+// `stop` has status "interrupted" (runners drop those rows).
+SweepRow run_point(const SweepSpec& spec, const SweepPoint& point, const PointOptions& options);
+
+// Runs `points` and calls `done` once per finished point, always from the calling thread, in
+// completion order. Implementations: threads on this machine, ranks over MPI. A stop request ends
+// the work early; unfinished points are not reported.
+class PointRunner {
+ public:
+  virtual ~PointRunner() = default;
+  virtual void run(const SweepSpec& spec, const std::vector<SweepPoint>& points,
+                   const PointOptions& options,
+                   const std::function<void(const SweepRow&)>& done) = 0;
+};
+
+// `jobs` worker threads (0: one per core), each with its own backend and controller instance.
+std::unique_ptr<PointRunner> make_thread_runner(unsigned jobs);
+
+// What the thread runner does, for other runners that also use this machine's cores (MPI's
+// rank 0): workers pull points from a shared counter, `done` runs on the calling thread. If
+// `done` throws, no new point starts, the running ones finish, and the exception is rethrown.
+void run_on_threads(unsigned jobs, const SweepSpec& spec, const std::vector<SweepPoint>& points,
+                    const PointOptions& options, const std::function<void(const SweepRow&)>& done);
+
+// A row as text and back, exact (numbers in shortest round-trip form), to send it between
+// processes; the receiver gives the row its point back (the text holds only its index, checked).
+std::string row_to_text(const SweepRow& row);
+SweepRow row_from_text(const std::string& text, const SweepPoint& point);
+
+// Progress of a sweep, for a bar or a log line.
+struct SweepProgress {
+  std::size_t done = 0, total = 0, failed = 0;
+  double elapsed_s = 0;  // wall clock, for the estimate only; never in the results
+};
+
+struct SweepOptions {
+  std::filesystem::path out_dir;  // runs.csv, summary.csv, sweep.yaml, figures, runs/<index>/
+  bool resume = false;            // run only what runs.csv(.partial) does not hold yet
+  bool plots = true;
+  std::optional<std::filesystem::path> models;
+  std::stop_token stop;
+  std::function<void(const SweepProgress&)> progress;
+};
+
+// Per controller, every metric summarised over its complete runs; failures counted per metric.
+struct SweepSummary {
+  std::string controller;
+  std::size_t runs = 0, failures = 0;
+  std::map<std::string, Summary> metrics;
+};
+
+struct SweepResult {
+  std::vector<SweepRow> rows;  // sorted by index
+  std::vector<SweepSummary> summary;
+  std::vector<std::string> files;  // what was written
+  bool complete = false;           // every point ran (none missing after a stop)
+};
+
+// The spec as run_sweep runs it and writes it to sweep.yaml: validated, config made absolute,
+// controllers filled in with the config's own when none was given. Throws std::invalid_argument.
+SweepSpec resolve_spec(const SweepSpec& spec);
+
+// The whole sweep on resolve_spec(spec): refuses a bad spec before any run (every point's scenario
+// is loaded and its controller parameters checked), writes sweep.yaml first, appends each row to
+// runs.csv.partial as it arrives, then writes runs.csv sorted by index (byte-identical whatever the
+// runner or its job count), summary.csv and the figures. Without `resume` it refuses a folder that
+// already holds a sweep; with it, sweep.yaml there must equal the resolved spec. Stopped early, it
+// returns with complete = false and runs.csv.partial kept for a resume.
+SweepResult run_sweep(const SweepSpec& spec, const SweepOptions& options, PointRunner& runner);
+
+// The metrics the printed table and the distribution figure show: ise e_x, e_y, e_v, e_w and the
+// maximum position error, against ground truth when the runs have it.
+std::vector<std::string> headline_metrics(const std::vector<SweepSummary>& summary);
+
+// The printed table: per controller, each metric's mean, sd, median, p5, p95, worst, failures.
+std::string format_summary(const std::vector<SweepSummary>& summary,
+                           const std::vector<std::string>& metrics);
+
+}  // namespace tracklab::session
