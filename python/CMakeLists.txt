@@ -7,7 +7,7 @@ set(py_sources __init__.py _sweep.py)
 
 pybind11_add_module(tracklab_python MODULE bindings.cpp python_controller.cpp sweep_bindings.cpp)
 target_include_directories(tracklab_python PRIVATE ${CMAKE_SOURCE_DIR})
-target_link_libraries(tracklab_python PRIVATE tracklab_session tracklab_physics)
+target_link_libraries(tracklab_python PRIVATE tracklab_batch tracklab_serve tracklab_physics)
 set_target_properties(tracklab_python PROPERTIES
   OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${py_package_dir})
 # The built-in plugins are loaded at run time by name, like the command's.

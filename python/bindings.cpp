@@ -24,11 +24,11 @@
 #include "sim/hardware/arcos/server.hpp"
 #include "sim/hardware/arcos/transport.hpp"
 #include "sim/robot/profile.hpp"
+#include "sim/serve/served_world.hpp"
 #include "sim/session/backends.hpp"
 #include "sim/session/comparison.hpp"
 #include "sim/session/recording.hpp"
 #include "sim/session/run_session.hpp"
-#include "sim/session/served_world.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;

@@ -9,7 +9,7 @@
 #include <stdexcept>
 
 #include "python/python_controller.hpp"
-#include "sim/session/sweep.hpp"
+#include "sim/batch/sweep.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;

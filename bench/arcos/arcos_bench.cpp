@@ -13,7 +13,7 @@
 #include "sim/hardware/arcos/packets.hpp"
 #include "sim/hardware/arcos/server.hpp"
 #include "sim/robot/profile.hpp"
-#include "sim/session/served_world.hpp"
+#include "sim/serve/served_world.hpp"
 
 namespace {
 

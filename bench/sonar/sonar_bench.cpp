@@ -14,7 +14,7 @@
 #include "sim/core/obstacle.hpp"
 #include "sim/hardware/arcos/server.hpp"
 #include "sim/robot/profile.hpp"
-#include "sim/session/served_world.hpp"
+#include "sim/serve/served_world.hpp"
 
 namespace {
 

@@ -14,10 +14,10 @@
 #include <string>
 #include <vector>
 
+#include "sim/batch/sweep.hpp"
 #include "sim/experiment/scenario.hpp"
 #include "sim/experiment/tracking_run.hpp"
 #include "sim/session/run_session.hpp"
-#include "sim/session/sweep.hpp"
 
 namespace {
 

@@ -13,7 +13,7 @@ file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/command_list.inc CONTENT "${co
 
 add_executable(tracklab ${cli_sources})
 target_include_directories(tracklab PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
-target_link_libraries(tracklab PRIVATE tracklab_session CLI11::CLI11 Threads::Threads)
+target_link_libraries(tracklab PRIVATE tracklab_batch tracklab_serve CLI11::CLI11 Threads::Threads)
 if(TARGET tracklab_mpi)  # MPI found: `mpirun tracklab sweep` spreads the runs over ranks
   target_link_libraries(tracklab PRIVATE tracklab_mpi)
 endif()

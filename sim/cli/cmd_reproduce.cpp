@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 
+#include "sim/batch/tune.hpp"
 #include "sim/cli/commands.hpp"
 #include "sim/cli/options.hpp"
 #include "sim/core/atomic_file.hpp"
@@ -15,7 +16,6 @@
 #include "sim/session/comparison.hpp"
 #include "sim/session/params_file.hpp"
 #include "sim/session/report.hpp"
-#include "sim/session/tune.hpp"
 
 namespace tracklab::cli {
 

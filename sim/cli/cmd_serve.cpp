@@ -21,7 +21,7 @@
 #include "sim/hardware/arcos/server.hpp"
 #include "sim/hardware/arcos/transport.hpp"
 #include "sim/robot/profile.hpp"
-#include "sim/session/served_world.hpp"
+#include "sim/serve/served_world.hpp"
 
 namespace tracklab::cli {
 

@@ -9,13 +9,13 @@
 #include <string>
 #include <vector>
 
+#include "sim/batch/sweep.hpp"
 #include "sim/cli/commands.hpp"
 #include "sim/cli/options.hpp"
 #include "sim/cli/workers.hpp"
 #include "sim/core/format.hpp"
 #include "sim/session/params_file.hpp"
 #include "sim/session/report.hpp"
-#include "sim/session/sweep.hpp"
 
 namespace tracklab::cli {
 

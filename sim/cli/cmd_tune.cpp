@@ -6,12 +6,12 @@
 #include <memory>
 #include <stdexcept>
 
+#include "sim/batch/tune.hpp"
 #include "sim/cli/commands.hpp"
 #include "sim/cli/options.hpp"
 #include "sim/cli/workers.hpp"
 #include "sim/core/format.hpp"
 #include "sim/session/params_file.hpp"
-#include "sim/session/tune.hpp"
 
 namespace tracklab::cli {
 

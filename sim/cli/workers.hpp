@@ -7,9 +7,9 @@
 #include <stop_token>
 #include <string>
 
-#include "sim/session/sweep.hpp"
+#include "sim/batch/sweep.hpp"
 #ifdef TRACKLAB_WITH_MPI
-#include "sim/session/mpi_runner.hpp"
+#include "sim/batch/mpi_runner.hpp"
 #endif
 
 namespace tracklab::cli {

@@ -6,11 +6,11 @@ set(TRACKLAB_SERIAL_TESTS arcos_server_test)
 tracklab_add_gtests(LIBS tracklab_hardware
   TESTS arcos_loopback_test arcos_protocol_test arcos_server_test arcos_session_test
         arcos_transport_test)
-tracklab_add_gtests(LIBS tracklab_session TESTS arcos_sim_e2e_test)
+tracklab_add_gtests(LIBS tracklab_session tracklab_serve TESTS arcos_sim_e2e_test)
 # Issue 14: the position modes, sensors and commands around motion (RampRobot), and `serve`'s
 # Bullet world with obstacles, sonar and bumpers driven by the project's own ARCOS client.
 tracklab_add_gtests(LIBS tracklab_hardware TESTS arcos_motion_test)
-tracklab_add_gtests(LIBS tracklab_session TESTS arcos_served_world_test)
+tracklab_add_gtests(LIBS tracklab_session tracklab_serve TESTS arcos_served_world_test)
 # The receiver fuzz target: built straight with clang++ (libFuzzer needs clang, the project may
 # be built with gcc), then a bounded run over the committed seed corpus as a ctest.
 find_program(TRACKLAB_CLANGXX NAMES clang++ clang++-14)

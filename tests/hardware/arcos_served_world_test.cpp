@@ -20,8 +20,8 @@
 #include "sim/hardware/arcos/units.hpp"
 #include "sim/physics/obstacles.hpp"
 #include "sim/robot/profile.hpp"
+#include "sim/serve/served_world.hpp"
 #include "sim/session/backends.hpp"
-#include "sim/session/served_world.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace tracklab::arcos {

@@ -8,7 +8,7 @@
 #include "sim/hardware/arcos/arcos_backend.hpp"
 #include "sim/hardware/arcos/server.hpp"
 #include "sim/robot/profile.hpp"
-#include "sim/session/served_world.hpp"
+#include "sim/serve/served_world.hpp"
 #include "tests/hardware/arcos_raw_client.hpp"
 
 namespace tracklab::arcos {

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/session/sweep_spec.hpp"
+#include "sim/batch/sweep_spec.hpp"
 
 namespace tracklab::session {
 namespace {

@@ -8,7 +8,7 @@
 #include <memory>
 #include <stop_token>
 
-#include "sim/session/sweep.hpp"
+#include "sim/batch/sweep.hpp"
 
 namespace tracklab::session::mpi {
 

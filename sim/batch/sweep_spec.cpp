@@ -1,4 +1,4 @@
-#include "sim/session/sweep_spec.hpp"
+#include "sim/batch/sweep_spec.hpp"
 
 #include <yaml-cpp/yaml.h>
 

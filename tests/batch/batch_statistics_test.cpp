@@ -5,7 +5,7 @@
 #include <limits>
 #include <vector>
 
-#include "sim/session/statistics.hpp"
+#include "sim/batch/statistics.hpp"
 
 namespace tracklab::session {
 namespace {

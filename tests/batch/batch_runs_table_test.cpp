@@ -15,7 +15,7 @@
 #include <thread>
 #include <vector>
 
-#include "sim/session/runs_table.hpp"
+#include "sim/batch/runs_table.hpp"
 
 namespace tracklab::session {
 namespace {

@@ -16,7 +16,7 @@
 #include <string_view>
 #include <vector>
 
-#include "sim/session/sweep.hpp"
+#include "sim/batch/sweep.hpp"
 
 namespace tracklab::session {
 

@@ -1,4 +1,4 @@
-#include "sim/session/served_world.hpp"
+#include "sim/serve/served_world.hpp"
 
 #include <algorithm>
 #include <cmath>

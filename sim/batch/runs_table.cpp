@@ -1,4 +1,4 @@
-#include "sim/session/runs_table.hpp"
+#include "sim/batch/runs_table.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>

@@ -1,4 +1,4 @@
-#include "sim/session/tune.hpp"
+#include "sim/batch/tune.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -14,12 +14,12 @@
 #include <stdexcept>
 
 #include "render/plots.hpp"
+#include "sim/batch/runs_table.hpp"
 #include "sim/core/atomic_file.hpp"
 #include "sim/core/format.hpp"
 #include "sim/experiment/controller_plugin.hpp"
 #include "sim/experiment/scenario.hpp"
 #include "sim/session/run_session.hpp"
-#include "sim/session/runs_table.hpp"
 
 namespace tracklab::session {
 

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/session/sweep.hpp"
+#include "sim/batch/sweep.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/temp_dir.hpp"
 

@@ -1,4 +1,4 @@
-#include "sim/session/mpi_runner.hpp"
+#include "sim/batch/mpi_runner.hpp"
 
 #include <mpi.h>
 

@@ -1,7 +1,7 @@
 // tracklab tune's library: the objective parser, the penalty, and the search over a stand-in
 // runner whose metrics are a known function of the gains (the minimum is where the equations put
 // it), then over the Bullet robot on short runs.
-#include "sim/session/tune.hpp"
+#include "sim/batch/tune.hpp"
 
 #include <gtest/gtest.h>
 

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
+#include "sim/batch/statistics.hpp"
+#include "sim/batch/sweep_spec.hpp"
 #include "sim/experiment/metrics.hpp"
-#include "sim/session/statistics.hpp"
-#include "sim/session/sweep_spec.hpp"
 
 namespace tracklab::session {
 

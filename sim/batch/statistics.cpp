@@ -1,4 +1,4 @@
-#include "sim/session/statistics.hpp"
+#include "sim/batch/statistics.hpp"
 
 #include <algorithm>
 #include <cmath>
