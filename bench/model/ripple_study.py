@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The lacr / lacr-kinematic e_v, e_w study (issue 11): which plant feature makes lacr ripple, and
+"""The lacr / lacr-kinematic e_v, e_w study: which plant feature makes lacr ripple, and
 which lacr option removes it. Runs the paper's square with `tracklab run` on
 
   * the FOPDT model plant with each of its switches on alone, then all together

@@ -1,9 +1,10 @@
-# Physics cost against the physics tests' accuracy figures, per configuration (issue 15); with
+# Physics cost against the physics tests' accuracy figures, per configuration; with
 # MuJoCo (Debian libmujoco-dev, optional: not in install-deps) the same figures from a MuJoCo model.
 add_executable(bench_physics_accuracy bench_physics_accuracy.cpp)
 target_link_libraries(bench_physics_accuracy PRIVATE tracklab_session tracklab_experiment
   tracklab_physics)
-target_compile_definitions(bench_physics_accuracy PRIVATE TRACKLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_definitions(bench_physics_accuracy PRIVATE TRACKLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  TRACKLAB_BINARY_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(bench_physics_accuracy tracklab_controllers)
 find_path(TRACKLAB_MUJOCO_INCLUDE mujoco/mujoco.h)
 find_library(TRACKLAB_MUJOCO_LIB mujoco)

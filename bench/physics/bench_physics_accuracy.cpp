@@ -1,4 +1,4 @@
-// Physics cost against accuracy (issue 15). For each physics configuration (rate, solver
+// Physics cost against accuracy. For each physics configuration (rate, solver
 // iterations, residual threshold, warm start, friction rows, wheel contact model, caster friction):
 // the CPU cost of one simulated second, and every accuracy figure the physics tests assert, each
 // beside its test's tolerance, in one table. The lacr square's ISE is compared with a reference
@@ -105,6 +105,16 @@ class BulletPlant : public Plant {
 };
 
 #ifdef TRACKLAB_HAVE_MUJOCO
+// MuJoCo's warnings, on stderr and appended to MUJOCO_LOG.TXT in the build folder: by default
+// MuJoCo writes that file into the working directory, which is often the source tree.
+void mujoco_warning(const char* msg) {
+  std::fprintf(stderr, "MuJoCo warning: %s\n", msg);
+  if (std::FILE* f = std::fopen(TRACKLAB_BINARY_DIR "/MUJOCO_LOG.TXT", "a")) {
+    std::fprintf(f, "%s\n", msg);
+    std::fclose(f);
+  }
+}
+
 // The same motor and firmware code on a MuJoCo model of the robot, stepped at `dt`.
 class MujocoPlant : public Plant, public Backend, public GroundTruth {
  public:
@@ -513,6 +523,9 @@ double square_cost(const PlantFactory& make) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef TRACKLAB_HAVE_MUJOCO
+  mju_user_warning = mujoco_warning;
+#endif
   int repeat = 3;
   std::string only;
   bool mujoco = true;

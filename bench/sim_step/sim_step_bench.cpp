@@ -44,11 +44,11 @@ void bare_bullet(benchmark::State& state) {
   benchmark::DoNotOptimize(robot.base_pose());
 }
 
-// `old`: the physics settings before issue 15 (1 kHz, 10 cone sweeps, caster friction as joint
-// motors), to compare with the profile's in the same run.
-void sim_backend_with(benchmark::State& state, bool old) {
+// `accurate`: the 1 kHz reference settings (PhysicsParams' defaults: 1 kHz, 10 cone sweeps, caster
+// friction as joint motors), to compare with the profile's in the same run.
+void sim_backend_with(benchmark::State& state, bool accurate) {
   RobotProfile profile = load_profile(kProfile);
-  if (old) profile.physics = PhysicsParams{};
+  if (accurate) profile.physics = PhysicsParams{};
   SimBackend sim(profile);
   auto second = [&] {
     for (int k = 0; k < 10; ++k) {
@@ -66,30 +66,31 @@ void sim_backend(benchmark::State& state) {
   sim_backend_with(state, false);
 }
 
-void sim_backend_old(benchmark::State& state) {
+void sim_backend_1khz(benchmark::State& state) {
   sim_backend_with(state, true);
 }
 
 // The real-time factors and the ratio, from the same run. The overhead ratio compares like with
 // like: the bare loop steps Bullet at 1 kHz with the URDF's caster joint motors, as SimBackend
-// did before issue 15 (sim_backend_old); sim_backend is the profile's physics.
+// does at the 1 kHz reference settings (sim_backend_1khz); sim_backend is the profile's physics.
 void summary(const tracklab::bench::Timings& s) {
   const auto base = s.find("sim_second/bare_bullet");
   const auto sim = s.find("sim_second/sim_backend");
-  const auto old = s.find("sim_second/sim_backend_old");
-  if (base == s.end() || sim == s.end() || old == s.end()) return;
+  const auto accurate = s.find("sim_second/sim_backend_1khz");
+  if (base == s.end() || sim == s.end() || accurate == s.end()) return;
   std::printf("\none simulated second, CPU time in this run:\n");
   std::printf("  bare Bullet loop, 1 kHz          %8.3f ms  real-time factor %6.0f\n",
               1e3 * base->second, 1.0 / base->second);
-  std::printf("  SimBackend, pre-issue-15 physics %8.3f ms  real-time factor %6.0f\n",
-              1e3 * old->second, 1.0 / old->second);
+  std::printf("  SimBackend, 1 kHz reference     %8.3f ms  real-time factor %6.0f\n",
+              1e3 * accurate->second, 1.0 / accurate->second);
   std::printf(
       "  SimBackend, the profile's        %8.3f ms  real-time factor %6.0f  (goal >= 150: "
-      "%s); %.2fx faster than before\n",
+      "%s); %.2fx faster than at 1 kHz\n",
       1e3 * sim->second, 1.0 / sim->second, 1.0 / sim->second >= 150 ? "met" : "missed",
-      old->second / sim->second);
-  std::printf("  ratio SimBackend (pre-issue-15 physics) / bare = %.3f  (goal <= 1.2: %s)\n",
-              old->second / base->second, old->second / base->second <= 1.2 ? "met" : "missed");
+      accurate->second / sim->second);
+  std::printf("  ratio SimBackend (1 kHz reference) / bare = %.3f  (goal <= 1.2: %s)\n",
+              accurate->second / base->second,
+              accurate->second / base->second <= 1.2 ? "met" : "missed");
 }
 
 }  // namespace
@@ -99,7 +100,7 @@ int main(int argc, char** argv) {
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("sim_second/sim_backend", sim_backend)
       ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("sim_second/sim_backend_old", sim_backend_old)
+  benchmark::RegisterBenchmark("sim_second/sim_backend_1khz", sim_backend_1khz)
       ->Unit(benchmark::kMillisecond);
   return tracklab::bench::run_with_ratios(argc, argv, summary);
 }

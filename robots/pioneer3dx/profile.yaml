@@ -64,7 +64,7 @@ models:
   linear: {k: 1.0, tau: 0.5, t0: 0.22}    # G_v = e^(-0.22 s)/(0.5 s + 1), 1, s, s (paper)
   angular: {k: 1.0, tau: 0.15, t0: 0.32}  # G_w = e^(-0.32 s)/(0.15 s + 1), 1, s, s (paper)
 
-# How the robot is simulated (sim/physics/sim_robot.cpp; issue 15). Chosen by measurement with
+# How the robot is simulated (sim/physics/sim_robot.cpp). Chosen by measurement with
 # bench_physics_accuracy (every figure the physics tests assert, next to its tolerance, and the
 # cost per simulated second): 400 Hz, caster friction as torques and box friction pass every one
 # of them (drift 0.01 mm over 10 m, turn rate 0.00 %, slip 0.68 / 0.00, FOPDT as at 1 kHz) at

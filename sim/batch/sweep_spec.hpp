@@ -1,4 +1,4 @@
-// What `tracklab sweep` runs (issue 9): a scenario, the controllers to compare, grid axes that
+// What `tracklab sweep` runs: a scenario, the controllers to compare, grid axes that
 // multiply and random axes drawn `samples` times per grid point, as flags or a spec file.
 //
 // Spec file keys (defaults in brackets):

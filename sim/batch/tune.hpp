@@ -1,4 +1,4 @@
-// `tracklab tune` (issue 9): a controller's gains searched with NLopt for the least value of a
+// `tracklab tune`: a controller's gains searched with NLopt for the least value of a
 // weighted sum of metrics, over one or more scenarios and a robustness sample of random robots.
 // Each evaluation is one batch of sweep points (scenarios x samples) run through a PointRunner,
 // so it uses the sweep's workers and ranks; the samples are drawn once (common random numbers),

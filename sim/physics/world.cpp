@@ -37,7 +37,7 @@ struct World::Bullet {
 
 namespace {
 
-// Issue 15's levers on top of the settings above; the defaults leave Bullet's own.
+// The cost levers (a profile's physics: section) on top of the settings above; the defaults leave Bullet's own.
 void apply_solver_choices(const WorldParams& params, btContactSolverInfo& info) {
   info.m_leastSquaresResidualThreshold = params.solver_residual;
   if (params.friction == WorldParams::Friction::box)

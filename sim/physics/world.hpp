@@ -27,7 +27,7 @@ struct WorldParams {
   // Sequential-impulse sweeps per step. At 5 the tyres' friction rows no longer converge: odometry
   // drift over 10 m grows from 1 mm to 22 mm (sim_physics_drive_test); 10 costs ~10 % more.
   int solver_iterations = 10;
-  // The solver's other settings (issue 15; a robot profile's physics: section sets them).
+  // The solver's other settings (a robot profile's physics: section sets them).
   // Sweeps stop early once the squared residual falls below this (0: always every sweep).
   double solver_residual = 0;
   // Tyre friction rows: two directions solved as one cone, two apart (a box), or one direction.

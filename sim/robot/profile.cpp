@@ -316,7 +316,7 @@ std::string physics_problem(const PhysicsParams& ph, const FirmwareParams& fw, s
 void read_physics(MapReader m, RobotProfile& p) {
   for (const NumberKey& k : number_keys())
     if (std::string("physics") == k.section) {
-      // Added after the section (round 5): a section written before it keeps Bullet's default.
+      // Optional in the section: a section written without it keeps Bullet's default.
       if (std::string("contact_threshold") == k.key && !m.has(k.key)) continue;
       const double v = m.number(k.key, k.range, k.unit);
       if (const std::string why = plausibility(v, k); !why.empty()) m.fail_key(k.key, why);

@@ -62,7 +62,7 @@ struct LinkContact {
   std::optional<double> damping;           // N s/m (with stiffness)
 };
 
-// How the robot is simulated (issue 15): the physics step and the contact solver's settings,
+// How the robot is simulated: the physics step and the contact solver's settings,
 // chosen by bench_physics_accuracy so every physics test's figure stays inside its tolerance.
 struct PhysicsParams {
   double rate = 1000;             // Hz, physics steps per second; at least servo_rate

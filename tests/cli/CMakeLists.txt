@@ -12,7 +12,7 @@ foreach(name ${cli_tests})
   target_compile_definitions(${name} PRIVATE TRACKLAB_EXE="$<TARGET_FILE:tracklab>")
 endforeach()
 
-# Issue 12: robot init / check on the second robot, and the commands taking it by profile.
+# robot init / check on the second robot, and the commands taking it by profile.
 tracklab_add_gtests(LIBS tracklab_robot TESTS cli_robot_test)
 add_dependencies(cli_robot_test tracklab tracklab_controllers)
 target_compile_definitions(cli_robot_test PRIVATE TRACKLAB_EXE="$<TARGET_FILE:tracklab>")

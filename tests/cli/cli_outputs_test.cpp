@@ -61,7 +61,7 @@ class CliOutputs : public CliTest {};
 
 }  // namespace
 
-// Issue 10.3: the second run into a busy --out used to truncate the first's log.csv.tmp and end
+// The second run into a busy --out used to truncate the first's log.csv.tmp and end
 // with the other's data. Now it is refused, naming the holder, and the first keeps its own.
 TEST_F(CliOutputs, SecondRunIntoABusyFolderIsRefusedAndTheFirstKeepsItsLog) {
   const fs::path out = dir_ / "X";
@@ -88,7 +88,7 @@ TEST_F(CliOutputs, SecondRunIntoABusyFolderIsRefusedAndTheFirstKeepsItsLog) {
   EXPECT_FALSE(fs::exists(out / ".tracklab.lock"));
 }
 
-// Issue 10.5: SIGHUP (a closed terminal) killed the run with 129, leaving only the temporary
+// SIGHUP (a closed terminal) killed the run with 129, leaving only the temporary
 // log: no metrics, no stop sent. Now it ends the run as SIGINT does.
 TEST_F(CliOutputs, SighupEndsTheRunLikeCtrlC) {
   const fs::path out = dir_ / "Y";

@@ -7,7 +7,7 @@ tracklab_add_gtests(LIBS tracklab_hardware
   TESTS arcos_loopback_test arcos_protocol_test arcos_server_test arcos_session_test
         arcos_transport_test)
 tracklab_add_gtests(LIBS tracklab_session tracklab_serve TESTS arcos_sim_e2e_test)
-# Issue 14: the position modes, sensors and commands around motion (RampRobot), and `serve`'s
+# The position modes, sensors and commands around motion (RampRobot), and `serve`'s
 # Bullet world with obstacles, sonar and bumpers driven by the project's own ARCOS client.
 tracklab_add_gtests(LIBS tracklab_hardware TESTS arcos_motion_test)
 tracklab_add_gtests(LIBS tracklab_session tracklab_serve TESTS arcos_served_world_test)
@@ -33,6 +33,6 @@ if(TRACKLAB_CLANGXX)
 else()
   message(STATUS "clang++ not found: the ARCOS fuzz target and its ctest are skipped")
 endif()
-# Issue 13: the branches no other test reached. The client against a scripted robot on a
+# The branches no other test reaches. The client against a scripted robot on a
 # socketpair (handshake faults, junk between reports); the server's pace on a hand-turned clock.
 tracklab_add_gtests(LIBS tracklab_hardware TESTS arcos_backend_faults_test arcos_server_faults_test)

@@ -1,4 +1,4 @@
-// The server's position modes and the commands around motion (issue 14), on the hand-calculable
+// The server's position modes and the commands around motion, on the hand-calculable
 // RampRobot: MOVE, HEAD/DHEAD with velocity commands on the other channel, SETV, SETO, E-STOP,
 // the STOP/MOVING report types, stall and bumper bits, and the sonar schedule and commands.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// `serve`'s Bullet world (issue 14): the project's own ARCOS client drives it through MOVE, HEAD
+// `serve`'s Bullet world: the project's own ARCOS client drives it through MOVE, HEAD
 // and DHEAD; sonar ranges in an obstacle world against distances worked out by hand; a drive
 // into a wall presses the front bumper and stops the robot; ARIA map files become obstacles.
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 tracklab_add_gtests(LIBS tracklab_physics
   TESTS physics_drive_test physics_identify_test physics_motor_test physics_urdf_test
         physics_variation_test physics_urdf_tree_test)
-# Issue 12: robots from published-style URDFs (meshes, gazebo materials, skid steer, stance).
+# Robots from published-style URDFs (meshes, gazebo materials, skid steer, stance).
 tracklab_add_gtests(LIBS tracklab_physics TESTS physics_byo_robot_test)
 # physics_identify_test runs the identification experiment on the Bullet robot.
 target_link_libraries(physics_identify_test PRIVATE tracklab_experiment)

@@ -1,4 +1,4 @@
-// Bring your own robot (issue 12): URDFs as makers publish them. A massless base_footprint root,
+// Bring your own robot: URDFs as makers publish them. A massless base_footprint root,
 // rpy'd wheel axes, fixed casters with their own contact material (from <gazebo> or the
 // profile), package:// meshes, collision meshes as convex hulls, xacro refused, skid steer, and
 // wheels that cannot touch the floor refused.

@@ -1,4 +1,4 @@
-// The calibration target of issue 2: the reaction-curve identification run on the simulated
+// The calibration target: the reaction-curve identification run on the simulated
 // default Pioneer reproduces the paper's models G_v = e^(-0.22 s)/(0.5 s + 1) and
 // G_w = e^(-0.32 s)/(0.15 s + 1), k within 5 %, tau and t0 within 15 % (the issue's tolerances).
 #include <gtest/gtest.h>

@@ -249,7 +249,7 @@ TEST(SimPhysicsUrdf, MeshCollisionAndFloatingJointRejected) {
   const auto f1 = pioneer_with(R"(<!-- No collision: the fork)",
                                R"(<collision><geometry><mesh filename="fork.stl"/></geometry>
     </collision><!-- No collision: the fork)");
-  // A collision mesh is a convex hull now (issue 12); a missing one is named with its link.
+  // A collision mesh is a convex hull; a missing one is named with its link.
   expect_error([&] { load_urdf(f1); }, {"caster_swivel", "fork.stl", "no such file"});
   const auto f2 = pioneer_with(R"(name="caster_swivel_joint" type="continuous")",
                                R"(name="caster_swivel_joint" type="floating")");

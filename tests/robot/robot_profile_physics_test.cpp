@@ -1,4 +1,4 @@
-// The robot profile's physics: section (issue 15): read into PhysicsParams, and every bad value
+// The robot profile's physics: section: read into PhysicsParams, and every bad value
 // refused naming the file, the line, the key and what was expected.
 #include <gtest/gtest.h>
 
@@ -77,7 +77,7 @@ TEST_F(ProfilePhysics, AProfileWithoutTheSectionGetsTheAccurateDefaults) {
   EXPECT_EQ(load_profile(kShippedProfile).physics.rate, 400);
 }
 
-// contact_threshold came after the section: a section written without it (round 4's) loads, with
+// contact_threshold came after the section: a section written without it loads, with
 // Bullet's every-point rows (0); written, it is read.
 TEST_F(ProfilePhysics, ASectionWithoutContactThresholdKeepsEveryContactPoint) {
   std::stringstream in(test::ProfileCopy::shipped()), out;

@@ -1,4 +1,4 @@
-// A scenario's world with obstacles (issue 14): the keys as YAML and --set, their errors, the
+// A scenario's world with obstacles: the keys as YAML and --set, their errors, the
 // replay, and a run into a wall: the log's contact column and metrics.json's collision count.
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
-# Robustness of lacr, lacr-kinematic and pi on the paper's square over robot-to-robot variation
-# (issue 9): every controller meets the same 50 random robots (common random numbers), so the
+# Robustness of lacr, lacr-kinematic and pi on the paper's square over robot-to-robot variation:
+# every controller meets the same 50 random robots (common random numbers), so the
 # per-controller distributions in summary.csv compare like with like.
 #   tracklab sweep --spec worlds/sweeps/robustness.yaml --out out/robustness
 config: ../paper-square.yaml
