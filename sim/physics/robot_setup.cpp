@@ -23,13 +23,18 @@ std::string num(double v) {
 
 DriveGeometry find_drive_wheels(const UrdfModel& m) {
   std::vector<Eigen::Isometry3d> rest(m.links.size(), Eigen::Isometry3d::Identity());
+  // Whether a link hangs below a joint that moves (a caster's swivel, a steering joint): a wheel
+  // there turns with it, so it cannot be a fixed-axle drive wheel whatever its axis at rest.
+  std::vector<bool> on_moving_joint(m.links.size(), false);
   for (size_t l = 1; l < m.links.size(); ++l) {
     const UrdfJoint& j = m.joints[m.links[l].parent_joint];
     rest[l] = rest[j.parent] * j.origin;
+    on_moving_joint[l] = on_moving_joint[j.parent] || j.type != UrdfJoint::Type::Fixed;
   }
   DriveGeometry g;
   for (const UrdfJoint& j : m.joints) {
     if (j.type != UrdfJoint::Type::Continuous) continue;
+    if (on_moving_joint[j.parent]) continue;  // a caster wheel on its swivel
     const Eigen::Isometry3d& w = rest[j.child];
     const Eigen::Vector3d axis = w.linear() * j.axis;
     if (std::abs(axis.y()) < 0.99) continue;  // a swivel or a steering joint, not a drive wheel
@@ -48,9 +53,24 @@ DriveGeometry find_drive_wheels(const UrdfModel& m) {
       break;
     }
   }
-  // A caster wheel on a fixed axle (rare) is lateral and round too: drive wheels are the ones
-  // on the axle line nearest the centre of the others... keep it simple and documented: all
-  // lateral continuous wheels drive (skid steer), front to back.
+  // Drive wheels come in pairs symmetric about the body's centre line (one pair, or several for
+  // skid steer): a lateral wheel with no mirror image on the other side (a caster on a fixed
+  // axle, an idler) is left out, unless that would leave a side with none.
+  const auto mirrored = [](const DriveWheel& a, const std::vector<DriveWheel>& others) {
+    for (const DriveWheel& b : others) {
+      const double tol = 0.05 * std::abs(a.y - b.y);  // 5 % of the track
+      if (std::abs(a.x - b.x) <= tol && std::abs(a.y + b.y) <= tol &&
+          std::abs(a.radius - b.radius) <= 0.05 * a.radius)
+        return true;
+    }
+    return false;
+  };
+  std::vector<DriveWheel> left, right;
+  for (const DriveWheel& d : g.left)
+    if (mirrored(d, g.right)) left.push_back(d);
+  for (const DriveWheel& d : g.right)
+    if (mirrored(d, g.left)) right.push_back(d);
+  if (!left.empty() && !right.empty()) g.left = std::move(left), g.right = std::move(right);
   auto by_x = [](const DriveWheel& a, const DriveWheel& b) { return a.x > b.x; };
   std::sort(g.left.begin(), g.left.end(), by_x);
   std::sort(g.right.begin(), g.right.end(), by_x);

@@ -278,6 +278,55 @@ TEST(ByoRobot, SkidSteerDrivesBothWheelsOfASide) {
       EXPECT_GT(std::abs(sim.robot().body().joint_position(j)), 0.4 / 0.05 * 0.8);
 }
 
+// Drive wheels are the lateral pair symmetric about the centre line; the Pioneer's caster wheel
+// is lateral at rest too, but it turns on its swivel, so it is a caster. The figures are the
+// URDFs' own: the wheel joints at y = +-0.165 m (Pioneer) and +-0.080 m (Burger), tyre radii
+// 0.0975 m and the Burger's 0.033 m.
+TEST(ByoRobot, DriveWheelsAreTheSymmetricPairNeverTheCaster) {
+  struct Case {
+    std::filesystem::path urdf;
+    const char *left, *right;
+    double separation, radius;
+  };
+  for (const Case& c :
+       {Case{std::filesystem::path(TRACKLAB_SOURCE_DIR) / "robots/pioneer3dx/pioneer3dx.urdf",
+             "left_wheel_joint", "right_wheel_joint", 0.330, 0.0975},
+        Case{burger_dir() / "burger.urdf", "wheel_left_joint", "wheel_right_joint", 0.160,
+             0.033}}) {
+    SCOPED_TRACE(c.urdf.string());
+    const DriveGeometry g = find_drive_wheels(load_urdf(c.urdf));
+    ASSERT_EQ(g.left.size(), 1u);
+    ASSERT_EQ(g.right.size(), 1u);
+    EXPECT_EQ(g.left[0].joint, c.left);
+    EXPECT_EQ(g.right[0].joint, c.right);
+    EXPECT_NEAR(g.separation, c.separation, 1e-9);
+    EXPECT_NEAR(g.radius_left, c.radius, 1e-9);
+    EXPECT_NEAR(g.radius_right, c.radius, 1e-9);
+  }
+}
+
+// A caster wheel on a fixed axle behind the drive pair (no swivel): lateral and round, but with no
+// mirror image across the centre line, so it does not drive.
+TEST(ByoRobot, AFixedAxleCasterWithoutAMirrorImageDoesNotDrive) {
+  const auto dir = scratch_dir();
+  std::string text = read_file(burger_dir() / "burger.urdf");
+  const std::string wheel = R"(<joint name="caster_back_joint" type="fixed">)";
+  ASSERT_NE(text.find(wheel), std::string::npos);
+  const std::string idler =
+      R"(<joint name="idler_joint" type="continuous"><parent link="base_link"/>)"
+      R"(<child link="idler"/><origin xyz="-0.08 -0.02 0.02" rpy="-1.5707963267948966 0 0"/>)"
+      R"(<axis xyz="0 0 1"/></joint><link name="idler"><inertial><mass value="0.01"/>)"
+      R"(<inertia ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"/></inertial>)"
+      R"(<collision><geometry><cylinder radius="0.02" length="0.01"/></geometry></collision>)"
+      R"(</link>)";
+  text.insert(text.find(wheel), idler);
+  write_file(dir / "idler.urdf", text);
+  const DriveGeometry g = find_drive_wheels(load_urdf(dir / "idler.urdf"));
+  ASSERT_EQ(g.right.size(), 1u);
+  EXPECT_EQ(g.right[0].joint, "wheel_right_joint");
+  EXPECT_NEAR(g.separation, 0.160, 1e-9);
+}
+
 TEST(ByoRobot, WheelsThatCannotTouchTheFloorAreRefused) {
   const auto dir = scratch_dir();
   std::string text = read_file(burger_dir() / "burger.urdf");
