@@ -190,6 +190,7 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("--random", a->random,
                   "KEY=uniform(a,b) | normal(mu,sigma) | lognormal(mu,sigma): drawn per sample");
   cmd->add_option("--samples", a->samples, "Random draws per grid point (default 1)")
+      ->check(whole_number_in(1))
       ->each([a](const std::string&) { a->has_samples = true; });
   cmd->add_option("--seed", a->seed, "The seed of every random draw (default 1)")
       ->each([a](const std::string&) { a->has_seed = true; });

@@ -13,6 +13,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"tracklab - trajectory-tracking controllers on a simulated or real Pioneer 3-DX"};
   app.require_subcommand(1);
+  app.formatter(tracklab::cli::help_formatter());  // before the commands: they copy it
   app.set_version_flag("--version",
                        std::string("tracklab ") + tracklab::session::tracklab_version());
   // Where package:// meshes are found, for every command: put in front of ROS_PACKAGE_PATH,
@@ -29,6 +30,13 @@ int main(int argc, char** argv) {
 #include "command_list.inc"
 #undef TRACKLAB_COMMAND
   tracklab::cli::check_numeric_flags(app);
+  if (argc > 1) {
+    if (const std::string m = tracklab::cli::unknown_command_message(app, argv[1]); !m.empty()) {
+      std::fprintf(stderr, "tracklab: error: %s\nRun with --help for more information.\n",
+                   m.c_str());
+      return 1;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,5 +1,8 @@
 #include "sim/cli/options.hpp"
 
+#include <algorithm>
+#include <cctype>
+
 #include <unistd.h>
 
 #include <atomic>
@@ -120,6 +123,101 @@ std::string parse_error_message(const CLI::ParseError& e) {
       return what.substr(0, eq) + ": expected a number, got '" + what.substr(eq + 3) + "'";
   }
   return what;
+}
+
+namespace {
+
+class HelpFormatter : public CLI::Formatter {
+ public:
+  HelpFormatter() { column_width(32); }
+
+  // "-h,--help", never CLI11's "{false}" default-value tag on a negated flag.
+  std::string make_option_name(const CLI::Option* opt, bool positional) const override {
+    std::string name = CLI::Formatter::make_option_name(opt, positional);
+    for (auto open = name.find('{'); open != std::string::npos; open = name.find('{')) {
+      const auto close = name.find('}', open);
+      name.erase(open, close == std::string::npos ? std::string::npos : close - open + 1);
+    }
+    return name;
+  }
+
+  // " NAME" for an option that takes a value (" NAME ..." when repeatable); nothing for a flag.
+  std::string make_option_opts(const CLI::Option* opt) const override {
+    if (takes_no_value(opt)) return {};
+    std::string out = " " + value_name(opt);
+    if (opt->get_expected_max() == CLI::detail::expected_max_vector_size) out += " ...";
+    if (opt->get_required()) out += " (required)";
+    return out;
+  }
+
+  // The description, then what the value must be and its default, in words.
+  std::string make_option_desc(const CLI::Option* opt) const override {
+    std::string d = opt->get_description();
+    if (takes_no_value(opt)) return d;
+    const std::string must = checks(opt);
+    if (!must.empty() && must != "FILE" && must != "DIR") d += "; " + must;
+    if (!opt->get_default_str().empty()) d += " (default " + opt->get_default_str() + ")";
+    return d;
+  }
+
+ private:
+  // A flag (--dry-run, --help): CLI11 gives it no type name.
+  static bool takes_no_value(const CLI::Option* opt) {
+    return opt->get_type_size() == 0 || opt->get_type_name().empty();
+  }
+  // What the validators say ("a number > 0", "FILE"), from CLI11's TYPE:CHECK label.
+  static std::string checks(const CLI::Option* opt) {
+    const std::string t = opt->get_type_name();
+    const auto colon = t.find(':');
+    return colon == std::string::npos ? std::string() : t.substr(colon + 1);
+  }
+  // FILE or DIR for a path, else the long name in capitals: --duration DURATION, --out OUT.
+  static std::string value_name(const CLI::Option* opt) {
+    const std::string must = checks(opt);
+    if (must == "FILE" || must == "DIR") return must;
+    std::string name = opt->get_lnames().empty() ? opt->get_name() : opt->get_lnames().front();
+    if (const auto dash = name.rfind('-'); name.size() > 10 && dash != std::string::npos)
+      name = name.substr(dash + 1);
+    for (char& c : name) c = c == '-' ? '_' : static_cast<char>(std::toupper(c));
+    return name;
+  }
+};
+
+// Letters to change, insert or delete to turn a into b (Levenshtein).
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
+std::shared_ptr<CLI::Formatter> help_formatter() {
+  return std::make_shared<HelpFormatter>();
+}
+
+std::string unknown_command_message(const CLI::App& app, const std::string& word) {
+  if (word.empty() || word.front() == '-') return {};
+  std::string best, all;
+  std::size_t best_distance = 3;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    const std::string& name = sub->get_name();
+    if (name == word) return {};
+    all += (all.empty() ? "" : ", ") + name;
+    if (const std::size_t d = edit_distance(word, name); d < best_distance)
+      best = name, best_distance = d;
+  }
+  if (!best.empty()) return "'" + word + "' is not a command; did you mean " + best + "?";
+  return "'" + word + "' is not a command (expected one of " + all + ")";
 }
 
 std::string name_flags_in(const ScenarioFlags& f, const std::string& message) {

@@ -30,6 +30,13 @@ void check_numeric_flags(CLI::App& app);
 // "tracklab: error: ..." line.
 std::string parse_error_message(const CLI::ParseError& error);
 
+// The help's layout for every command: "--duration S" with what S must be and its default in
+// the description ("Seconds to run; a number > 0"), flags without type tags.
+std::shared_ptr<CLI::Formatter> help_formatter();
+// For a first argument that names no command: "did you mean run?" when one is close (at most two
+// letters off), else the list of commands; empty when `word` is a command or an option.
+std::string unknown_command_message(const CLI::App& app, const std::string& word);
+
 // --video, --snapshot, --camera, --resolution, --fps, --no-plots.
 void add_recording_options(CLI::App& cmd, session::RecordingOptions& options);
 

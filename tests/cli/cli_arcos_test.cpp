@@ -283,8 +283,8 @@ TEST(Arcos, ServeHelpStatesTheDeadlines) {
   EXPECT_NE(r.output.find("--idle-timeout"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("--lockstep"), std::string::npos) << r.output;
   // The defaults, 5 s and 8 s, are printed with the flags.
-  EXPECT_TRUE(std::regex_search(r.output, std::regex("--handshake-timeout[^\\n]*=5\\b")));
-  EXPECT_TRUE(std::regex_search(r.output, std::regex("--idle-timeout[^\\n]*=8\\b")));
+  EXPECT_TRUE(std::regex_search(r.output, std::regex("--handshake-timeout[^\\n]*\\(default 5\\)")));
+  EXPECT_TRUE(std::regex_search(r.output, std::regex("--idle-timeout[^\\n]*\\(default 8\\)")));
 }
 
 }  // namespace

@@ -275,4 +275,38 @@ TEST_F(Cli, CompareWritesThePaperShapedTable) {
   EXPECT_TRUE(fs::exists(dir_ / "pi/log.csv"));
 }
 
+// A mistyped command is answered with the nearest one (at most two letters off), a word far from
+// every command with the list of them; both exit 1 and write nothing.
+TEST_F(Cli, AMistypedCommandGetsTheNearestOne) {
+  Result r = tracklab("runn --out " + (dir_ / "x").string());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.output.find("'runn' is not a command; did you mean run?"), std::string::npos)
+      << r.output;
+  r = tracklab("comapre");
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.output.find("did you mean compare?"), std::string::npos) << r.output;
+  r = tracklab("simulate");
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.output.find("expected one of identify, run,"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "x"));
+}
+
+// Help names what each value is and its range in words, with the default after it, and shows
+// flags as flags: no CLI11 type tags (TEXT, FLOAT:..., {false}).
+TEST_F(Cli, HelpSaysWhatEachValueIsInWords) {
+  const Result r = tracklab("run --help");
+  ASSERT_EQ(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find("--duration DURATION"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("a number > 0"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--config FILE"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("(default runs/latest)"), std::string::npos) << r.output;
+  for (const char* tag : {"TEXT", "FLOAT", "INT:", "{false}", "=30"})
+    EXPECT_EQ(r.output.find(tag), std::string::npos) << tag << " in\n" << r.output;
+  // The range printed is the range taken: --samples refuses 0, so its help says >= 1.
+  const Result sweep = tracklab("sweep --help");
+  EXPECT_NE(sweep.output.find("Random draws per grid point (default 1); a whole number ≥ 1"),
+            std::string::npos)
+      << sweep.output;
+}
+
 }  // namespace
