@@ -26,17 +26,13 @@ ctl_test_plugin(entry_throws_other plugins/faulty.cpp ENTRY_THROWS_OTHER)
 # Not a shared library at all: dlopen must fail with a message, not crash.
 file(WRITE ${CTL_TEST_PLUGIN_DIR}/libtracklab_not_elf.so "this is not an ELF file\n")
 
-set(ctl_tests ctl_builtin_test ctl_cli_test ctl_closed_loop_test ctl_loader_test
+set(ctl_tests ctl_builtin_test ctl_closed_loop_test ctl_loader_test
   ctl_concurrent_test ctl_lacr_options_test ctl_host_checks_test)
 tracklab_add_gtests(LIBS tracklab_experiment TESTS ${ctl_tests})
 foreach(name ${ctl_tests})
   add_dependencies(${name} tracklab_controllers ${ctl_test_plugins})
   target_compile_definitions(${name} PRIVATE CTL_TEST_PLUGIN_DIR="${CTL_TEST_PLUGIN_DIR}")
 endforeach()
-
-# `tracklab controllers` on its own: the command's source with CLI11, no other command file.
-target_sources(ctl_cli_test PRIVATE ${CMAKE_SOURCE_DIR}/sim/cli/cmd_controllers.cpp)
-target_link_libraries(ctl_cli_test PRIVATE CLI11::CLI11)
 
 # The out-of-tree example: install the `controllers` component into a scratch prefix, build
 # examples/controller-plugin against it with find_package(tracklab), load the result through the

@@ -1,33 +1,18 @@
-// `tracklab controllers` through CLI11, its output captured.
+// `tracklab controllers`, run as a user runs it.
 #include <gtest/gtest.h>
 
-#include <CLI/CLI.hpp>
-#include <iostream>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include "sim/cli/commands.hpp"
-#include "sim/experiment/controller_plugin.hpp"
+#include "tests/support/command.hpp"
 
 namespace tracklab {
 namespace {
 
-std::string run(std::vector<std::string> args) {
-  CLI::App app{"tracklab"};
-  cli::add_controllers_command(app);
-  std::vector<const char*> argv{"tracklab"};
-  for (auto& a : args) argv.push_back(a.c_str());
-  std::ostringstream captured;
-  auto* old = std::cout.rdbuf(captured.rdbuf());
-  try {
-    app.parse(static_cast<int>(argv.size()), argv.data());
-  } catch (...) {
-    std::cout.rdbuf(old);
-    throw;
-  }
-  std::cout.rdbuf(old);
-  return captured.str();
+// The command's output with the built-in plugins only (TRACKLAB_PLUGIN_PATH cleared).
+test::Result run(const std::string& args) {
+  return test::run_command(TRACKLAB_EXE, args, "env -u TRACKLAB_PLUGIN_PATH ");
 }
 
 // Whether a line of `out` starts with `fields`, split on runs of spaces (columns are padded to
@@ -44,8 +29,9 @@ bool has_row(const std::string& out, const std::vector<std::string>& fields) {
 }
 
 TEST(ControllersCommand, ListsTheBuiltInsWithParametersDefaultsRangesAndUnits) {
-  unsetenv("TRACKLAB_PLUGIN_PATH");
-  const std::string out = run({"controllers"});
+  const test::Result r = run("controllers");
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const std::string& out = r.output;
   for (const char* s : {"lacr - ", "lacr-kinematic - ", "pi - ", "libtracklab_lacr.so", "parameter",
                         "default", "range", "unit"})
     EXPECT_NE(out.find(s), std::string::npos) << s << " missing in:\n" << out;
@@ -57,12 +43,16 @@ TEST(ControllersCommand, ListsTheBuiltInsWithParametersDefaultsRangesAndUnits) {
 }
 
 TEST(ControllersCommand, ShowsOneByNameAndFailsClearlyOnAMissingOne) {
-  unsetenv("TRACKLAB_PLUGIN_PATH");
-  const std::string out = run({"controllers", "pi"});
+  const test::Result r = run("controllers pi");
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const std::string& out = r.output;
   EXPECT_NE(out.find("pi - "), std::string::npos);
   EXPECT_NE(out.find("kp_v"), std::string::npos);
   EXPECT_EQ(out.find("lacr -"), std::string::npos);
-  EXPECT_THROW(run({"controllers", "nope"}), ControllerError);
+  const test::Result missing = run("controllers nope");
+  EXPECT_EQ(missing.rc, 1);
+  EXPECT_NE(missing.output.find("tracklab: error: controller 'nope'"), std::string::npos)
+      << missing.output;
 }
 
 }  // namespace
