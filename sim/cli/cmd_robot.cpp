@@ -1,5 +1,6 @@
 // `tracklab robot init URDF --out PROFILE.yaml` and `tracklab robot check PROFILE.yaml`: from a
 // published URDF to a profile, and what the robot does when set on the floor.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -11,11 +12,13 @@
 #include <CLI/CLI.hpp>
 
 #include "sim/cli/commands.hpp"
+#include "sim/cli/options.hpp"
 #include "sim/core/atomic_file.hpp"
 #include "sim/experiment/identify.hpp"
 #include "sim/physics/robot_setup.hpp"
 #include "sim/robot/profile.hpp"
 #include "sim/session/backends.hpp"
+#include "sim/session/robot_check.hpp"
 
 namespace tracklab::cli {
 
@@ -33,6 +36,7 @@ struct CheckArgs {
   std::string profile;
   double floor_friction = 0.9;
   bool identify = true;
+  double lap_side = 1.0;  // m
 };
 
 void init(const InitArgs& a) {
@@ -130,6 +134,54 @@ void check(const CheckArgs& a) {
          std::to_string(d_lat) + " m aside and turned " + std::to_string(d_head * deg) +
          " deg off what its odometry reports: a caster or a skidding wheel drags it "
          "(see the profile's contact: friction, or the wheel radii)");
+  // What the tyres can transmit: the floor's coefficient times the drive tyre's (the profile's
+  // contact: block over the URDF's <gazebo> mu, else Bullet's 1), with all the weight on the
+  // drive wheels, a bound no profile acceleration may pass without the wheels spinning.
+  const UrdfModel urdf = load_urdf(profile.urdf, lo);
+  double tyre = 1.0;
+  const std::string tyre_link = g.left.front().link;
+  if (const int l = urdf.link_index(tyre_link); l >= 0 && urdf.links[l].contact.friction)
+    tyre = *urdf.links[l].contact.friction;
+  if (auto it = profile.contact.find(tyre_link); it != profile.contact.end() && it->second.friction)
+    tyre = *it->second.friction;
+  const double grip = a.floor_friction * tyre * 9.81;  // m/s^2
+  const FirmwareParams& fw = profile.firmware;
+  const double half_track = 0.5 * fw.wheel_separation;
+  for (const auto& [name, rim] : {std::pair<std::string, double>{"trans_accel", fw.trans_accel},
+                                  {"trans_decel", fw.trans_decel},
+                                  {"rot_accel", fw.rot_accel * half_track},
+                                  {"rot_decel", fw.rot_decel * half_track}})
+    if (rim > grip)
+      warn("firmware." + name + " asks the tyres for " + std::to_string(rim) +
+           " m/s^2 at the rim; friction " + std::to_string(a.floor_friction) + " x " +
+           std::to_string(tyre) + " (floor x tyre) gives at most " + std::to_string(grip) +
+           " m/s^2: the wheels will spin or skid at every start and stop");
+  // The rotors seen at the wheels: J G^2 each, as a mass J G^2 / r^2 the motors must also move.
+  const double r_wheel = 0.5 * (g.radius_left + g.radius_right);
+  const int n_wheels = static_cast<int>(g.left.size() + g.right.size());
+  const double rotor_mass = n_wheels * profile.motor.rotor_inertia * profile.motor.gear_ratio *
+                            profile.motor.gear_ratio / (r_wheel * r_wheel);
+  if (rotor_mass > 10 * r.urdf_mass)
+    warn("the gearbox makes the rotors weigh like " + std::to_string(rotor_mass) +
+         " kg at the rims (motor.rotor_inertia x gear_ratio^2 / radius^2, all wheels), ten times "
+         "the robot's " +
+         std::to_string(r.urdf_mass) +
+         " kg: check motor.rotor_inertia (kg m^2 at the motor "
+         "shaft, not at the wheel)");
+  // A closed-loop lap: slip at the corners that a straight drive and a turn do not show.
+  const double lap_speed = std::min(0.3, 0.5 * fw.trans_vel_max);  // the paper's 0.3 m/s at most
+  const session::LapReport lap =
+      session::drive_lap(a.profile, a.floor_friction, a.lap_side, lap_speed);
+  std::printf(
+      "lap        a %.3g m square at %.3g m/s under %s (%.3g s): odometry strays %.4f m from "
+      "ground truth at most, %.4f m at the end; tracking error %.4f m at most\n",
+      lap.side, lap_speed, lap.controller.c_str(), lap.duration, lap.peak_drift, lap.final_drift,
+      lap.peak_tracking);
+  if (lap.peak_drift > 0.02 * 4 * lap.side)
+    warn("on the lap the robot strayed " + std::to_string(lap.peak_drift) +
+         " m from where its odometry put it (more than 2 % of the path): the tyres slip or a "
+         "caster drags it; check the tyres' and the caster's friction (the profile's contact: "
+         "block) and the profile's accelerations");
   if (a.identify) {
     IdentifyOptions options;
     options.period = profile.firmware.report_period;
@@ -180,6 +232,9 @@ void add_robot_command(CLI::App& app) {
   check_cmd->add_option("--floor-friction", ca->floor_friction, "Floor Coulomb coefficient")
       ->capture_default_str();
   check_cmd->add_flag("--no-identify{false}", ca->identify, "Skip the identification steps");
+  check_cmd->add_option("--lap-side", ca->lap_side, "Side of the closed-loop square lap, m")
+      ->check(number_in(0.2, 20))
+      ->capture_default_str();
   check_cmd->callback([ca] { check(*ca); });
 }
 

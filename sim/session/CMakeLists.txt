@@ -15,6 +15,7 @@ configure_file(version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
 # layer that picks backends by name, so it links physics and hardware privately.
 add_library(tracklab_session STATIC
   run_session.cpp backends.cpp comparison.cpp recording.cpp params_file.cpp report.cpp
+  robot_check.cpp
   run_notes.cpp ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 target_link_libraries(tracklab_session
   PUBLIC tracklab_experiment tracklab_hardware

@@ -77,6 +77,69 @@ TEST(CliRobot, CheckWarnsWhereTheMotorCannotReachTheTopSpeed) {
       << check.output;
 }
 
+// The Burger's profile with `from` replaced by `to`, its URDF by absolute path, in `dir`.
+fs::path burger_with(const fs::path& dir, const std::string& from, const std::string& to) {
+  std::string text = slurp(kBurger / "profile.yaml");
+  text.replace(text.find("urdf: burger.urdf"), 17, "urdf: " + (kBurger / "burger.urdf").string());
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  const fs::path file = dir / "edited.yaml";
+  std::ofstream(file) << text;
+  return file;
+}
+
+// A gripping caster (mu 0.9 where the shipped profile has Gazebo's 0.1) drags the robot off its
+// odometry at every corner of the closed-loop lap, while the straight drive and the turn on the
+// spot, each on its own, stay within their bounds: only the lap sees it. The shipped profiles
+// stray about a millimetre, far inside the 2 % of the path the check allows.
+TEST(CliRobot, TheLapFindsADraggingCasterTheStraightAndTheTurnMiss) {
+  TempDir tmp("tracklab_cli_robot");
+  const fs::path p = burger_with(tmp.path(), "caster_back_link: {friction: 0.1",
+                                 "caster_back_link: {friction: 0.9");
+  const Result check = tracklab("robot check " + p.string() + " --no-identify");
+  ASSERT_EQ(check.rc, 0) << check.output;
+  EXPECT_NE(check.output.find("warning: on the lap the robot strayed"), std::string::npos)
+      << check.output;
+  EXPECT_EQ(check.output.find("warning: turning on the spot"), std::string::npos) << check.output;
+  EXPECT_EQ(check.output.find("warning: on a straight drive"), std::string::npos) << check.output;
+  const Result pioneer = tracklab(
+      "robot check " + (fs::path(TRACKLAB_SOURCE_DIR) / "robots/pioneer3dx/profile.yaml").string() +
+      " --no-identify");
+  ASSERT_EQ(pioneer.rc, 0) << pioneer.output;
+  EXPECT_NE(pioneer.output.find("lap        a 1 m square"), std::string::npos) << pioneer.output;
+  EXPECT_EQ(pioneer.output.find("warning"), std::string::npos) << pioneer.output;
+}
+
+// Accelerations the tyres cannot transmit: the Burger's 0.5 m/s^2 against a tyre of mu 0.05 on
+// the 0.9 floor, 0.9 x 0.05 x 9.81 = 0.44 m/s^2 at most.
+TEST(CliRobot, CheckWarnsOfAccelerationsBeyondTheTyresGrip) {
+  TempDir tmp("tracklab_cli_robot");
+  const fs::path p = burger_with(tmp.path(), "caster_back_link: {friction: 0.1, restitution: 0.0}",
+                                 "caster_back_link: {friction: 0.1, restitution: 0.0}\n"
+                                 "  wheel_left_link: {friction: 0.05}\n"
+                                 "  wheel_right_link: {friction: 0.05}");
+  const Result check = tracklab("robot check " + p.string() + " --no-identify");
+  ASSERT_EQ(check.rc, 0) << check.output;
+  EXPECT_NE(check.output.find("warning: firmware.trans_accel asks the tyres for 0.5"),
+            std::string::npos)
+      << check.output;
+  EXPECT_NE(check.output.find("gives at most 0.44"), std::string::npos) << check.output;
+  // rot_accel 3 rad/s^2 x 0.08 m = 0.24 m/s^2 at the rim: within the grip, no warning.
+  EXPECT_EQ(check.output.find("warning: firmware.rot_accel"), std::string::npos) << check.output;
+}
+
+// The rotor's inertia given at the wheel instead of the motor shaft (the comment's 3.3e-3):
+// 2 x 3.3e-3 x 258.5^2 / 0.033^2 = 4e5 kg of rotor at the rims, against a 1 kg robot.
+TEST(CliRobot, CheckWarnsOfARotorInertiaThatDwarfsTheRobot) {
+  TempDir tmp("tracklab_cli_robot");
+  const fs::path p = burger_with(tmp.path(), "rotor_inertia: 5.0e-8", "rotor_inertia: 3.3e-3");
+  const Result check = tracklab("robot check " + p.string() + " --no-identify --lap-side 0.5");
+  EXPECT_NE(check.output.find("warning: the gearbox makes the rotors weigh like"),
+            std::string::npos)
+      << check.output;
+}
+
 TEST(CliRobot, XacroIsRefusedWithHowToExpandIt) {
   TempDir tmp("tracklab_cli_robot");
   std::ofstream(tmp / "robot.urdf.xacro")
