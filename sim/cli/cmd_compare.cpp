@@ -16,9 +16,11 @@ using namespace tracklab::session;
 
 namespace {
 
+constexpr const char* kDefaultOut = "runs/compare";
+
 struct CompareArgs {
   ScenarioFlags scenario;
-  std::string controllers = "lacr,lacr-kinematic,pi", out = "runs/compare", models;
+  std::string controllers = "lacr,lacr-kinematic,pi", out = kDefaultOut, models;
   bool truth = false;
   RecordingOptions recording;
 };
@@ -37,7 +39,7 @@ int compare_command(const CompareArgs& a) {
   std::optional<std::filesystem::path> models;
   if (!a.models.empty()) models = a.models;
   const Interrupts interrupts;
-  OutputFolder out(a.out);  // through the report page, written last
+  OutputFolder out(a.out, kDefaultOut);  // through the report page, written last
   ProgressBar bar(a.controllers);
   const Comparison c = run_comparison(base.trajectory.name, base, controllers, models, a.out,
                                       a.recording, run_control(interrupts, bar), {}, own_params);

@@ -213,7 +213,7 @@ std::map<std::string, ControllerParams> tune_all(const ReproduceArgs& a, const f
     options.out_dir = out / "tuned" / controller;
     options.models = models;
     options.stop = interrupts.token();
-    ProgressBar bar("tune " + controller, true);  // a line per 10 % in a log
+    ProgressBar bar("tune " + controller, true, "evaluations");  // a line per 10 % in a log
     options.progress = [&](const Evaluation& e, const Evaluation&) {
       bar.update(static_cast<double>(e.index + 1), static_cast<double>(spec.budget));
     };

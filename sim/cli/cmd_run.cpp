@@ -15,9 +15,11 @@ using namespace tracklab::session;
 
 namespace {
 
+constexpr const char* kDefaultOut = "runs/latest";
+
 struct RunArgs {
   ScenarioFlags scenario;
-  std::string out = "runs/latest", models;
+  std::string out = kDefaultOut, models;
   BackendOptions backend_options;
   RecordingOptions recording;
 };
@@ -32,7 +34,7 @@ int run_command(const RunArgs& a) {
     throw std::runtime_error("--video/--snapshot: recording needs the simulated backend");
   // Locked before a robot is connected: a folder another run holds refuses this one first.
   // Held to the end, plots included; a refused run leaves no folder it made.
-  OutputFolder out(a.out);
+  OutputFolder out(a.out, kDefaultOut);
   PreparedRun run =
       naming_flags(a.scenario, [&] { return prepare_run(scenario, models, a.backend_options); });
   for (const std::string& w : replay_warnings(a.scenario.config, run))

@@ -80,16 +80,6 @@ SweepSpec spec_from(const SweepArgs& a) {
   return spec;
 }
 
-std::string clock_text(double seconds) {
-  const long s = std::lround(std::max(0.0, seconds));
-  char buf[32];
-  if (s >= 3600)
-    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", s / 3600, s / 60 % 60, s % 60);
-  else
-    std::snprintf(buf, sizeof buf, "%ld:%02ld", s / 60, s % 60);
-  return buf;
-}
-
 int sweep_command(const SweepArgs& a) {
   const Interrupts interrupts;
   Workers workers("sweep", a.jobs, interrupts.token());
@@ -102,7 +92,7 @@ int sweep_command(const SweepArgs& a) {
   options.plots = !a.no_plots;
   if (!a.models.empty()) options.models = a.models;
   options.stop = interrupts.token();
-  ProgressBar bar("sweep", true);
+  ProgressBar bar("sweep", true, "runs");
   std::size_t first_done = 0;
   bool started = false;
   options.progress = [&](const SweepProgress& p) {

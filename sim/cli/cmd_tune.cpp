@@ -78,7 +78,7 @@ int tune_command(const TuneArgs& a) {
   options.plots = !a.no_plots;
   if (!a.models.empty()) options.models = a.models;
   options.stop = interrupts.token();
-  ProgressBar bar("tune", true);
+  ProgressBar bar("tune", true, "evaluations");
   options.progress = [&](const Evaluation& e, const Evaluation& best) {
     char detail[96];
     std::snprintf(detail, sizeof detail, "best %.6g (evaluation %zu)", best.objective, best.index);

@@ -252,6 +252,15 @@ void add_recording_options(CLI::App& cmd, session::RecordingOptions& o) {
       ->check(whole_number_in(1, 1000))
       ->capture_default_str();
   cmd.add_flag("!--no-plots", o.plots, "Do not draw the figures beside the logs");
+  // The camera, size and rate of a recording that is not made would be dropped unsaid.
+  cmd.parse_complete_callback([&cmd, &o] {
+    if (!o.video.empty() || !o.snapshots.empty()) return;
+    for (const char* flag : {"--camera", "--resolution", "--fps"})
+      if (cmd.count(flag) > 0)
+        throw CLI::ValidationError(std::string(flag) +
+                                   ": only with --video FILE.mp4 or --snapshot T:FILE (nothing "
+                                   "is recorded without them)");
+  });
 }
 
 void add_scenario_flags(CLI::App& cmd, ScenarioFlags& f, bool controller) {
@@ -349,37 +358,69 @@ Interrupts::~Interrupts() {
   sigaction(SIGHUP, &g_old_hup, nullptr);
 }
 
-ProgressBar::ProgressBar(std::string label, bool lines)
-    : label_(std::move(label)), tty_(::isatty(STDERR_FILENO) == 1), lines_(lines) {}
+std::string clock_text(double seconds) {
+  const long s = std::lround(std::max(0.0, seconds));
+  char buf[32];
+  if (s >= 3600)
+    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", s / 3600, s / 60 % 60, s % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%ld:%02ld", s / 60, s % 60);
+  return buf;
+}
+
+ProgressBar::ProgressBar(std::string label, bool lines, std::string unit)
+    : label_(std::move(label)),
+      unit_(std::move(unit)),
+      tty_(::isatty(STDERR_FILENO) == 1),
+      lines_(lines) {}
 
 ProgressBar::~ProgressBar() {
   if (tty_ && last_ >= 0) std::fputs("\n", stderr);
 }
 
-void ProgressBar::update(double done, double total, const std::string& detail) {
+void ProgressBar::update(double done, double total, const std::string& given) {
   if (!(total > 0)) return;
   const double f = std::min(1.0, std::max(0.0, done / total));
+  std::string detail = given;
+  if (detail.empty() && f > 0 && f < 1) {
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    detail = clock_text(elapsed * (1 - f) / f) + " left";
+  }
+  char amount[96];
+  if (unit_ == "s")  // simulated seconds, to a tenth: "83.8 / 83.8 s"
+    std::snprintf(amount, sizeof amount, "%.1f / %.1f s", done, total);
+  else
+    std::snprintf(amount, sizeof amount, "%g / %g %s", done, total, unit_.c_str());
   if (!tty_) {
     if (!lines_) return;
     // Not a terminal (a log, CI): one line per 10 %, so long work still shows it is alive.
     const int tenth = static_cast<int>(f * 10);
     if (tenth == last_) return;
     last_ = tenth;
-    std::fprintf(stderr, "%s: %d%% (%g / %g)%s%s\n", label_.c_str(), tenth * 10, done, total,
+    std::fprintf(stderr, "%s: %d%% (%s)%s%s\n", label_.c_str(), tenth * 10, amount,
                  detail.empty() ? "" : ", ", detail.c_str());
     return;
   }
   const int width = 30;
   const int filled = static_cast<int>(width * f);
-  if (filled == last_ && detail.empty()) return;
+  if (filled == last_ && given.empty()) return;
   last_ = filled;
-  std::fprintf(stderr, "\r%-16s [%-*s] %g / %g %s\033[K", label_.c_str(), width,
-               std::string(filled, '#').c_str(), done, total, detail.c_str());
+  std::fprintf(stderr, "\r%-16s [%-*s] %s %s\033[K", label_.c_str(), width,
+               std::string(filled, '#').c_str(), amount, detail.c_str());
   std::fflush(stderr);
 }
 
-OutputFolder::OutputFolder(const std::filesystem::path& dir)
-    : dir_(dir), created_(!std::filesystem::exists(dir)), lock_(session::prepare_output_dir(dir)) {}
+OutputFolder::OutputFolder(const std::filesystem::path& dir, const std::string& default_dir)
+    : dir_(dir), created_(!std::filesystem::exists(dir)), lock_(session::prepare_output_dir(dir)) {
+  std::error_code ec;
+  if (!created_ && !default_dir.empty() && dir == default_dir &&
+      !std::filesystem::is_empty(dir, ec) && !ec)
+    std::fprintf(stderr,
+                 "tracklab: note: %s (the default --out) holds an earlier run; its files are "
+                 "replaced (give --out DIR to keep it)\n",
+                 default_dir.c_str());
+}
 
 OutputFolder::~OutputFolder() {
   if (keep_) return;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <climits>
 #include <cmath>
 #include <map>
@@ -93,9 +94,14 @@ class Interrupts {
 
 // A one-line progress bar on stderr when it is a terminal; otherwise a line every 10 % with
 // `lines`, nothing without.
+// A duration for people: "1:20", "2:03:10".
+std::string clock_text(double seconds);
+
 class ProgressBar {
  public:
-  explicit ProgressBar(std::string label, bool lines = false);
+  // `unit`: what done and total count ("s" of simulated time, "runs", "evaluations"). Without a
+  // detail of the caller's, the bar shows the time left, from the pace so far.
+  explicit ProgressBar(std::string label, bool lines = false, std::string unit = "s");
   ~ProgressBar();
   // done out of total, with `detail` (e.g. "3 failed, 1:20 left") after the bar.
   void update(double done, double total, const std::string& detail = {});
@@ -105,9 +111,10 @@ class ProgressBar {
   }
 
  private:
-  std::string label_;
+  std::string label_, unit_;
   bool tty_, lines_;
   int last_ = -1;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
 // RunControl from Ctrl-C and a progress bar.
@@ -118,7 +125,9 @@ session::RunControl run_control(const Interrupts& interrupts, ProgressBar& bar);
 // the folder too if this command created it and left it empty (a refused command leaves nothing).
 class OutputFolder {
  public:
-  explicit OutputFolder(const std::filesystem::path& dir);
+  // `default_dir`: the command's default --out; a run into it that replaces an earlier one's
+  // files says so once, on stderr.
+  explicit OutputFolder(const std::filesystem::path& dir, const std::string& default_dir = {});
   ~OutputFolder();
   OutputFolder(const OutputFolder&) = delete;
   OutputFolder& operator=(const OutputFolder&) = delete;

@@ -309,4 +309,35 @@ TEST_F(Cli, HelpSaysWhatEachValueIsInWords) {
       << sweep.output;
 }
 
+// Camera, size and frame rate without --video or --snapshot would record nothing: refused before
+// anything runs, the output folder not made.
+TEST_F(Cli, RecordingFlagsWithoutARecordingAreRefused) {
+  for (const char* flag : {"--camera follow", "--resolution 640x480", "--fps 10"}) {
+    const Result r =
+        tracklab(std::string("run --duration 1 ") + flag + " --out " + (dir_ / "x").string());
+    EXPECT_EQ(r.rc, 1) << flag;
+    EXPECT_NE(r.output.find("only with --video FILE.mp4 or --snapshot"), std::string::npos)
+        << r.output;
+    EXPECT_FALSE(fs::exists(dir_ / "x")) << flag;
+  }
+}
+
+// The default --out is reused by every run that names none: the second says so, once.
+TEST_F(Cli, ASecondRunIntoTheDefaultFolderSaysItReplacesTheFirst) {
+  const std::string in_dir = "cd " + dir_.string() + " && ";
+  const Result first = tracklab("run --duration 1 --no-plots", in_dir);
+  ASSERT_EQ(first.rc, 0) << first.output;
+  EXPECT_EQ(first.output.find("note:"), std::string::npos) << first.output;
+  const Result second = tracklab("run --duration 1 --no-plots", in_dir);
+  ASSERT_EQ(second.rc, 0) << second.output;
+  const std::string note = "runs/latest (the default --out) holds an earlier run";
+  const auto at = second.output.find(note);
+  EXPECT_NE(at, std::string::npos) << second.output;
+  EXPECT_EQ(second.output.find(note, at + 1), std::string::npos) << second.output;
+  // An --out given is the user's choice: no note.
+  ASSERT_EQ(tracklab("run --duration 1 --no-plots --out runs/latest2", in_dir).rc, 0);
+  const Result again = tracklab("run --duration 1 --no-plots --out runs/latest2", in_dir);
+  EXPECT_EQ(again.output.find("note:"), std::string::npos) << again.output;
+}
+
 }  // namespace
