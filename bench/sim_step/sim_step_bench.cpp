@@ -10,7 +10,7 @@
 
 #include "bench/support/ratio_reporter.hpp"
 #include "sim/physics/sim_backend.hpp"
-#include "sim/physics/urdf_loader.hpp"
+#include "sim/physics/urdf_multibody.hpp"
 #include "sim/physics/world.hpp"
 #include "sim/robot/motor.hpp"
 #include "sim/robot/profile.hpp"

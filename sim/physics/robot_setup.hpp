@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/physics/urdf_loader.hpp"
+#include "sim/physics/urdf_model.hpp"
 #include "sim/robot/profile.hpp"
 
 namespace tracklab {

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "sim/core/types.hpp"
-#include "sim/physics/urdf_loader.hpp"
+#include "sim/physics/urdf_multibody.hpp"
 #include "sim/physics/world.hpp"
 #include "sim/robot/firmware.hpp"
 #include "sim/robot/motor.hpp"

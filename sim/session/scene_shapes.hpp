@@ -6,7 +6,7 @@
 
 #include "render/scene.hpp"
 #include "sim/core/obstacle.hpp"
-#include "sim/physics/urdf_loader.hpp"
+#include "sim/physics/urdf_multibody.hpp"
 
 namespace tracklab::session {
 

@@ -13,7 +13,8 @@ if(TRACKLAB_CLANGXX)
   set(urdf_fuzz_bin ${CMAKE_BINARY_DIR}/urdf_fuzz)
   pkg_check_modules(urdf_fuzz_extra REQUIRED assimp tinyxml)  # meshes, <gazebo> blocks
   set(urdf_fuzz_sources ${CMAKE_CURRENT_SOURCE_DIR}/urdf_fuzz.cpp
-      ${CMAKE_SOURCE_DIR}/sim/physics/urdf_loader.cpp ${CMAKE_SOURCE_DIR}/sim/physics/world.cpp
+      ${CMAKE_SOURCE_DIR}/sim/physics/urdf_model.cpp ${CMAKE_SOURCE_DIR}/sim/physics/urdf_multibody.cpp
+      ${CMAKE_SOURCE_DIR}/sim/physics/world.cpp
       ${CMAKE_SOURCE_DIR}/sim/physics/mesh.cpp
       ${CMAKE_SOURCE_DIR}/sim/core/format.cpp)
   # The libraries' headers as system headers: their own warnings are not ours to fix.
@@ -24,7 +25,8 @@ if(TRACKLAB_CLANGXX)
             -fno-sanitize-recover=undefined -I${CMAKE_SOURCE_DIR} -isystem${urdf_fuzz_eigen}
             ${BULLET_CFLAGS_OTHER} ${urdf_fuzz_bullet} ${URDFDOM_CFLAGS} ${urdf_fuzz_sources} -o ${urdf_fuzz_bin}
             ${BULLET_LDFLAGS} ${URDFDOM_LDFLAGS} ${urdf_fuzz_extra_LDFLAGS}
-    DEPENDS ${urdf_fuzz_sources} ${CMAKE_SOURCE_DIR}/sim/physics/urdf_loader.hpp
+    DEPENDS ${urdf_fuzz_sources} ${CMAKE_SOURCE_DIR}/sim/physics/urdf_model.hpp
+            ${CMAKE_SOURCE_DIR}/sim/physics/urdf_multibody.hpp
             ${CMAKE_SOURCE_DIR}/sim/physics/world.hpp ${CMAKE_SOURCE_DIR}/sim/core/format.hpp
             ${CMAKE_SOURCE_DIR}/sim/physics/mesh.hpp
     COMMENT "Building the URDF loader fuzz target with clang++ (libFuzzer)")

@@ -16,7 +16,7 @@
 #include "sim/physics/mesh.hpp"
 #include "sim/physics/robot_setup.hpp"
 #include "sim/physics/sim_backend.hpp"
-#include "sim/physics/urdf_loader.hpp"
+#include "sim/physics/urdf_multibody.hpp"
 #include "sim/physics/world.hpp"
 
 namespace tracklab {

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "sim/physics/urdf_loader.hpp"
+#include "sim/physics/urdf_multibody.hpp"
 #include "sim/physics/world.hpp"
 #include "sim/robot/motor.hpp"
 #include "tests/physics/physics_util.hpp"

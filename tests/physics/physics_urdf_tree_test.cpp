@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "sim/physics/urdf_loader.hpp"
+#include "sim/physics/urdf_multibody.hpp"
 
 namespace {
 

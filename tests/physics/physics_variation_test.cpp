@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "sim/physics/sim_backend.hpp"
-#include "sim/physics/urdf_loader.hpp"
+#include "sim/physics/urdf_multibody.hpp"
 #include "tests/physics/physics_util.hpp"
 
 namespace tracklab {

@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "sim/physics/urdf_loader.hpp"
+#include "sim/physics/urdf_multibody.hpp"
 #include "sim/physics/world.hpp"
 
 namespace {
