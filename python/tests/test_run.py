@@ -36,7 +36,7 @@ def test_log_columns_are_numpy_arrays(square):
     r = tracklab.run(s)
     assert r.complete
     header = "t,x_ref,y_ref,x,y,theta,v,w,v_ref,w_ref,v_cmd,w_cmd,x_true,y_true,theta_true," \
-             "v_true,w_true,contact".split(",")
+             "v_true,w_true,contact,v_ctl,w_ctl".split(",")
     assert list(r.log) == header
     t = r.log["t"]
     assert isinstance(t, np.ndarray) and isinstance(r.log["x"], np.ndarray)

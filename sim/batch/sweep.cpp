@@ -358,6 +358,8 @@ SweepRow run_point(const SweepSpec& spec, const SweepPoint& point, const PointOp
         row.status = "interrupted";
         break;
       case RunStatus::failed:
+      case RunStatus::fenced:
+      case RunStatus::overrun:
         row.status = "failed";
         row.error = outcome.error;
         break;

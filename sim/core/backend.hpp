@@ -1,11 +1,19 @@
 // The one interface between the run loop and a robot, simulated or real, written as ros2_control
 // writes SystemInterface: a lifecycle, what each call may throw, and its timing.
 //
-// Lifecycle: constructed = connected and configured, motors enabled, robot at rest (a constructor
-// that cannot reach the robot throws). Then any number of read / write / advance cycles, each on
-// the thread that owns the backend (backends are not thread-safe; separate instances are
-// independent). stop() ends it: zero speed, motors off; afterwards only stop() and the const
-// queries are valid. The destructor calls stop().
+// Lifecycle (ros2_control's connect -> configure -> activate -> deactivate -> disconnect):
+//   constructed: connected and configured (a real robot's handshake and CONFIG read), motors NOT
+//     enabled, robot at rest; limits(), step_period(), read() and stop() are valid. A constructor
+//     that cannot reach the robot throws. Everything that can refuse a run (the period, the
+//     controller's configure, the caps, the output folder) is checked in this state.
+//   activate(): enables the motors (a real robot: ENABLE 1, odometry reset, its own speed and
+//     acceleration limits written). The last step before the first period; called once.
+//   then any number of read / write / advance cycles, each on the thread that owns the backend
+//     (backends are not thread-safe; separate instances are independent). write and advance
+//     before activate() may throw.
+//   stop() (deactivate and disconnect): zero speed first, then motors off and the robot's own
+//     settings restored; afterwards only stop() and the const queries are valid. The destructor
+//     calls stop().
 //
 // Errors: read, write and advance throw std::exception (std::runtime_error or a subclass) when the
 // robot cannot be driven (a lost link, a NaN command, a bad period). The caller then calls stop()
@@ -41,6 +49,9 @@ class Backend {
   virtual double step_period() const = 0;
   // What the step is called in error messages ("physics steps", "motor-report cycles").
   virtual std::string step_name() const = 0;
+  // Enables the motors: the last step before the first period. A simulation has nothing to
+  // enable (its robot is driven from construction on); a real robot's backend overrides it.
+  virtual void activate() {}
   // Latest motor report; its t is the backend's clock.
   virtual RobotReport read() = 0;
   // Speed command (v, w), clamped to limits(); takes effect after the robot's own latency.

@@ -161,13 +161,24 @@ std::string metrics_to_json(const Metrics& m) {
   j += "  \"control_effort\": {\"v\": " + num(m.effort_v) + ", \"w\": " + num(m.effort_w) +
        ", \"dv\": " + num(m.effort_dv) + ", \"dw\": " + num(m.effort_dw) + "},\n";
   j += "  \"collisions\": " + std::to_string(m.collisions) + ",\n";
+  // deadline_misses counts wall time: 0 for any controller well inside its period, so a
+  // simulated run's file stays the same from run to run.
+  j += "  \"safety\": {\"clamped_time\": " + num(m.clamped_time) +
+       ", \"longest_clamped\": " + num(m.longest_clamped) +
+       ", \"longest_clamped_from\": " + num(m.longest_clamped_from) +
+       ", \"peak_v_cmd\": " + num(m.peak_v_cmd) + ", \"peak_w_cmd\": " + num(m.peak_w_cmd) +
+       ", \"fence_margin\": " + (m.fence_margin ? num(*m.fence_margin) : std::string("null")) +
+       ", \"deadline_misses\": " + std::to_string(m.deadline_misses) + ", \"stopped_by\": " +
+       (m.stopped_by.empty() ? std::string("null") : json_quoted(m.stopped_by)) + "},\n";
   j += "  \"samples\": " + std::to_string(m.samples) + ",\n";
   j += "  \"t_f\": " + num(m.t_f) + ",\n";
   j += "  \"units\": {\"ise\": " + units("m^2", "m^2/s^2", "rad^2/s^2") +
        ", \"iae\": " + units("m s", "m", "rad") + ", \"itae\": " + units("m s^2", "m s", "rad s") +
        ", \"rms_position_error\": \"m\", \"max_position_error\": \"m\", \"control_effort\": "
        "{\"v\": \"m^2/s^2\", \"w\": \"rad^2/s^2\", \"dv\": \"m^2/s^2\", \"dw\": \"rad^2/s^2\"}, "
-       "\"collisions\": \"count\", \"t_f\": \"s\"},\n";
+       "\"collisions\": \"count\", \"t_f\": \"s\", \"safety\": {\"clamped_time\": \"s\", "
+       "\"longest_clamped\": \"s\", \"longest_clamped_from\": \"s\", \"peak_v_cmd\": \"m/s\", "
+       "\"peak_w_cmd\": \"rad/s\", \"fence_margin\": \"m\", \"deadline_misses\": \"count\"}},\n";
   j += std::string("  \"interrupted\": ") + (m.interrupted ? "true" : "false") + ",\n";
   j += "  \"error\": " + (m.error.empty() ? std::string("null") : json_quoted(m.error)) + "\n";
   return j + "}\n";

@@ -61,7 +61,15 @@ struct Metrics {
   double effort_dv = 0, effort_dw = 0;  // sum of squared command increments
   std::size_t collisions = 0;           // contacts with obstacles begun (samples 0 -> 1)
   bool interrupted = false;             // the run stopped early (Ctrl-C)
-  std::string error;                    // why the run failed, empty if it did not
+  // The host's guard (sim/experiment/safety.hpp), filled by the run loop.
+  double clamped_time = 0;                // s with the command sent changed by the caps
+  double longest_clamped = 0;             // s, the longest of those stretches
+  double longest_clamped_from = 0;        // s, where it began
+  double peak_v_cmd = 0, peak_w_cmd = 0;  // max |v|, |w| sent, m/s, rad/s
+  std::optional<double> fence_margin;     // m, the smallest distance to the fence (< 0: left it)
+  std::size_t deadline_misses = 0;        // computes over their budget (wall time)
+  std::string stopped_by;                 // "fence", "deadline" or empty
+  std::string error;                      // why the run failed, empty if it did not
 };
 
 // Fed one sample per control period, in increasing t; keeps O(1) state.
@@ -98,7 +106,8 @@ class MetricsAccumulator {
 
 // metrics.json: {"ise": {"truth": {...} | null, "odometry": {...}}, "iae": ..., "itae": ...,
 // "rms_position_error": {...}, "max_position_error": {...}, "control_effort": {...},
-// "samples", "t_f", "units": {...}, "interrupted", "error"}; numbers with 17 digits.
+// "samples", "t_f", "safety": {...}, "units": {...}, "interrupted", "error"}; numbers with 17
+// digits.
 std::string metrics_to_json(const Metrics& metrics);
 
 }  // namespace tracklab

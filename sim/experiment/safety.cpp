@@ -89,7 +89,10 @@ Twist2 CommandLimiter::apply(double t, double dt, const Twist2& wanted) {
   };
   rate(out.v, last_.v, limits_.accel);
   rate(out.w, last_.w, limits_.alpha);
-  clamped_ = out.v != wanted.v || out.w != wanted.w;
+  // Held at a speed cap counts too: a controller configured with the caps as its limits sits
+  // on them rather than asking for more.
+  auto at_cap = [](double x, double c) { return c > 0 && std::isfinite(c) && std::abs(x) >= c; };
+  clamped_ = out.v != wanted.v || out.w != wanted.w || at_cap(out.v, cap.v) || at_cap(out.w, cap.w);
   last_ = out;
   return out;
 }

@@ -43,7 +43,7 @@ class CommandLimiter {
   explicit CommandLimiter(const CommandLimits& limits);
   // The command to send at time t (s from the run's start), dt after the previous one.
   Twist2 apply(double t, double dt, const Twist2& wanted);
-  // Whether the last apply() changed the command.
+  // Whether the last apply() changed the command or sent it at a speed cap.
   bool clamped() const { return clamped_; }
   // The speed caps at time t (the soft start's ramp).
   Twist2 caps_at(double t) const;

@@ -50,11 +50,15 @@ constexpr auto kLeaves = std::to_array<std::string_view>({"robot.urdf",
                                                           "model.quantise",
                                                           "model.odometry_noise",
                                                           "model.seed",
-                                                          "model.step"});
+                                                          "model.step",
+                                                          "limits.max_v",
+                                                          "limits.max_w",
+                                                          "limits.max_accel",
+                                                          "limits.max_alpha"});
 constexpr auto kSections = std::to_array<std::string_view>(
     {"robot", "robot.payload", "robot.motor", "robot.firmware", "robot.models",
      "robot.models.linear", "robot.models.angular", "robot.physics", "world", "trajectory",
-     "controller", "initial_offset", "model"});
+     "controller", "initial_offset", "model", "limits"});
 // The profile's sections a robot.<section>.<key> override may name.
 constexpr auto kProfileSections = std::to_array<std::string_view>(
     {"robot.motor.", "robot.firmware.", "robot.models.", "robot.physics."});
@@ -270,7 +274,9 @@ bool operator==(const Scenario& a, const Scenario& b) {
          a.controller.name == b.controller.name && a.controller.params == b.controller.params &&
          a.T == b.T && a.duration == b.duration && a.pose_source == b.pose_source &&
          same_pose(a.initial_offset, b.initial_offset) && a.backend == b.backend &&
-         a.model == b.model;
+         a.model == b.model && a.limits.v_max == b.limits.v_max &&
+         a.limits.w_max == b.limits.w_max && a.limits.accel == b.limits.accel &&
+         a.limits.alpha == b.limits.alpha;
 }
 
 std::vector<Obstacle> world_obstacles(const Scenario& s) {
@@ -464,6 +470,14 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
       s.model.seed = static_cast<std::uint64_t>(seed);
     } else if (k == "model.step") {
       s.model.step = parse_positive(e);
+    } else if (k == "limits.max_v") {
+      s.limits.v_max = parse_positive(e);
+    } else if (k == "limits.max_w") {
+      s.limits.w_max = parse_positive(e);
+    } else if (k == "limits.max_accel") {
+      s.limits.accel = parse_positive(e);
+    } else if (k == "limits.max_alpha") {
+      s.limits.alpha = parse_positive(e);
     } else if (k.starts_with("controller.")) {
       std::string param = k.substr(std::string_view("controller.").size());
       if (param.find('.') != std::string::npos)
@@ -690,6 +704,18 @@ std::string to_yaml(const Scenario& s) {
     out << YAML::Key << "odometry_noise" << YAML::Value << num(s.model.odometry_noise);
     out << YAML::Key << "seed" << YAML::Value << std::to_string(s.model.seed);
     out << YAML::Key << "step" << YAML::Value << num(s.model.step);
+    out << YAML::EndMap;
+  }
+  // The caps that were set (an unset one is no cap: nothing to write).
+  const std::pair<const char*, double> caps[] = {{"max_v", s.limits.v_max},
+                                                 {"max_w", s.limits.w_max},
+                                                 {"max_accel", s.limits.accel},
+                                                 {"max_alpha", s.limits.alpha}};
+  if (std::any_of(std::begin(caps), std::end(caps),
+                  [](auto& c) { return std::isfinite(c.second); })) {
+    out << YAML::Key << "limits" << YAML::Value << YAML::BeginMap;
+    for (const auto& [key, value] : caps)
+      if (std::isfinite(value)) out << YAML::Key << key << YAML::Value << num(value);
     out << YAML::EndMap;
   }
   out << YAML::EndMap;

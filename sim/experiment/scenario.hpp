@@ -18,6 +18,8 @@
 //   model.accel_limits, model.report, model.quantise [false], model.odometry_noise [0] sqrt(m),
 //     model.seed [1], model.step [0.01] s: the switches of --backend model
 //     (sim/robot/model_backend.hpp)
+//   limits.max_v, limits.max_w, limits.max_accel, limits.max_alpha [none]: caps on the command
+//     sent, m/s, rad/s, m/s^2, rad/s^2 (sim/experiment/safety.hpp), on every backend
 //   T [0.1] s            duration [one lap of the trajectory] s
 //   pose_source [odometry | truth]
 //   initial_offset.x, .y [0] m, .theta [0] rad: the robot's start pose relative to the first
@@ -35,6 +37,7 @@
 
 #include "sim/core/obstacle.hpp"
 #include "sim/core/types.hpp"
+#include "sim/experiment/safety.hpp"
 #include "sim/experiment/trajectory.hpp"
 #include "sim/robot/model_backend.hpp"
 #include "sim/robot/profile.hpp"
@@ -77,6 +80,8 @@ struct Scenario {
   Pose2 initial_offset;  // m, m, rad
   std::string backend = "sim";
   ModelOptions model;  // --backend model's switches (model.*); the other backends ignore them
+  // limits.*: the caps on what is sent (the soft start is the run's option, not the scenario's).
+  CommandLimits limits;
 
   // Where each key was set ("FILE:LINE", "--set K=V" or "default"), for later error messages.
   std::map<std::string, std::string> origins;

@@ -1,5 +1,6 @@
 #include "sim/experiment/tracking_run.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -10,7 +11,7 @@ namespace tracklab {
 
 const char* log_csv_header() {
   return "t,x_ref,y_ref,x,y,theta,v,w,v_ref,w_ref,v_cmd,w_cmd,x_true,y_true,theta_true,v_true,"
-         "w_true,contact";
+         "w_true,contact,v_ctl,w_ctl";
 }
 
 LogRow make_log_row(double t, const Pose2& start, const RobotReport& report,
@@ -31,9 +32,9 @@ LogRow make_log_row(double t, const Pose2& start, const RobotReport& report,
 }
 
 std::string format_log_row(const LogRow& r) {
-  const double f[] = {r.t,      r.x_ref,  r.y_ref,      r.x,      r.y,      r.theta,
-                      r.v,      r.w,      r.v_ref,      r.w_ref,  r.v_cmd,  r.w_cmd,
-                      r.x_true, r.y_true, r.theta_true, r.v_true, r.w_true, r.contact};
+  const double f[] = {r.t,          r.x_ref,  r.y_ref,  r.x,       r.y,     r.theta,  r.v,
+                      r.w,          r.v_ref,  r.w_ref,  r.v_cmd,   r.w_cmd, r.x_true, r.y_true,
+                      r.theta_true, r.v_true, r.w_true, r.contact, r.v_ctl, r.w_ctl};
   std::string line;
   char buf[32];
   for (std::size_t i = 0; i < std::size(f); ++i) {
@@ -55,6 +56,10 @@ const char* status_name(RunStatus s) {
       return "interrupted";
     case RunStatus::failed:
       return "failed";
+    case RunStatus::fenced:
+      return "fenced";
+    case RunStatus::overrun:
+      return "overrun";
   }
   return "unknown";
 }
@@ -69,11 +74,18 @@ bool finite_positive(double v) {
 
 TrackingRun::TrackingRun(Backend& backend, Controller& controller, const Trajectory& reference,
                          const RunConfig& config)
-    : backend_(backend), controller_(controller), reference_(reference), config_(config) {
+    : backend_(backend),
+      controller_(controller),
+      reference_(reference),
+      config_(config),
+      limiter_(config.limits),
+      deadline_(config.deadline > 0 ? config.deadline : config.T, config.deadline_misses) {
   if (!finite_positive(config.T))
     throw std::runtime_error("T: the control period must be a positive number of seconds");
   if (!finite_positive(config.duration))
     throw std::runtime_error("duration: must be a positive number of seconds");
+  if (!(config.deadline >= 0) || config.deadline_misses < 1)
+    throw std::runtime_error("deadline: expected a budget >= 0 s and at least 1 miss in a row");
   if (config.pose_source == PoseSource::truth && !backend.ground_truth())
     throw std::runtime_error("pose_source: truth asked for, but backend '" + backend.name() +
                              "' has no ground truth");
@@ -110,6 +122,20 @@ std::optional<LogRow> TrackingRun::step() {
     }
     const Pose2 seen{row.x, row.y, row.theta};
     const Twist2 seen_twist{row.v, row.w};
+    const Eigen::Vector2d r0 = reference_.position(t);
+    row.x_ref = r0.x(), row.y_ref = r0.y();
+
+    if (config_.fence) {
+      const double margin = config_.fence->margin(seen.x, seen.y);
+      if (!fence_margin_ || margin < *fence_margin_) fence_margin_ = margin;
+      if (braking_since_ < 0 && margin < 0) {
+        // The stop first, before anything is logged: zero, braked by the robot's own profile.
+        backend_.write({0, 0});
+        limiter_.reset();
+        braking_since_ = t;
+      }
+    }
+    if (braking_since_ >= 0) return brake(row);
 
     tl_controller_input in{};
     in.n = n_;
@@ -119,14 +145,38 @@ std::optional<LogRow> TrackingRun::step() {
       in.x_ref[k] = r.x();
       in.y_ref[k] = r.y();
     }
-    row.x_ref = in.x_ref[0], row.y_ref = in.y_ref[0];
     in.x = seen.x, in.y = seen.y, in.theta = seen.theta;
     in.v = seen_twist.v, in.w = seen_twist.w;
 
+    // Wall time, counted on every backend; acted on only where the robot does not wait for it.
+    const auto t0 = std::chrono::steady_clock::now();
     const tl_controller_output out = controller_.compute(in);
+    const double took =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (deadline_.record(took) && config_.deadline_stops) {
+      backend_.stop();  // the late command is never sent
+      status_ = RunStatus::overrun;
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "controller '%s' took longer than its deadline of %g s %zu periods in a row "
+                    "(the last %.3g s, at t = %g s)",
+                    controller_.name().c_str(), deadline_.budget(), deadline_.longest_run(), took,
+                    t);
+      error_ = buf;
+      row.v_ctl = out.v_cmd, row.w_ctl = out.w_cmd;
+      row.v_cmd = row.w_cmd = 0;
+      row.v_ref = out.v_ref, row.w_ref = out.w_ref;
+      ++n_;
+      return row;
+    }
     row.v_ref = out.v_ref, row.w_ref = out.w_ref;
-    row.v_cmd = out.v_cmd, row.w_cmd = out.w_cmd;
-    backend_.write({out.v_cmd, out.w_cmd});
+    row.v_ctl = out.v_cmd, row.w_ctl = out.w_cmd;
+    const Twist2 sent = limiter_.apply(t, T, {out.v_cmd, out.w_cmd});
+    row.v_cmd = sent.v, row.w_cmd = sent.w;
+    backend_.write(sent);
+    saturation_.add(t, T, limiter_.clamped());
+    if (std::isfinite(sent.v)) peak_v_ = std::max(peak_v_, std::abs(sent.v));
+    if (std::isfinite(sent.w)) peak_w_ = std::max(peak_w_, std::abs(sent.w));
 
     MetricsSample s;
     s.t = t;
@@ -151,6 +201,29 @@ std::optional<LogRow> TrackingRun::step() {
   }
 }
 
+LogRow TrackingRun::brake(LogRow row) {
+  // Zero until the robot reports rest (or brake_timeout passes): the firmware's deceleration
+  // brings it to a stop on its profile, with its motors still on. Then the robot is stopped.
+  constexpr double kRestV = 0.005, kRestW = 0.01;  // m/s, rad/s: under a wheel tick per report
+  row.v_ref = row.w_ref = LogRow::none;
+  row.v_cmd = row.w_cmd = 0;
+  const double t = row.t;
+  const bool at_rest = t > braking_since_ && std::abs(row.v) < kRestV && std::abs(row.w) < kRestW;
+  if (at_rest || t - braking_since_ >= config_.brake_timeout || n_ + 1 >= periods_) {
+    backend_.stop();
+    status_ = RunStatus::fenced;
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "left the fence %s at t = %g s (margin %.3g m): braked to rest and stopped",
+                  format_fence(*config_.fence).c_str(), braking_since_, *fence_margin_);
+    error_ = buf;
+  } else if (t > braking_since_) {  // the crossing's own period wrote its zero already
+    backend_.write({0, 0});
+  }
+  ++n_;
+  return row;
+}
+
 void TrackingRun::advance(const std::function<void(double)>& how) {
   if (done()) return;
   try {
@@ -164,6 +237,14 @@ Metrics TrackingRun::metrics() const {
   Metrics m = metrics_.result();
   m.interrupted = status_ == RunStatus::interrupted;
   m.error = error_;
+  m.clamped_time = saturation_.total();
+  m.longest_clamped = saturation_.longest();
+  m.longest_clamped_from = saturation_.longest_from();
+  m.peak_v_cmd = peak_v_, m.peak_w_cmd = peak_w_;
+  m.fence_margin = fence_margin_;
+  m.deadline_misses = deadline_.misses();
+  if (status_ == RunStatus::fenced) m.stopped_by = "fence";
+  if (status_ == RunStatus::overrun) m.stopped_by = "deadline";
   return m;
 }
 

@@ -10,6 +10,7 @@
 #include "sim/core/backend.hpp"
 #include "sim/experiment/controller_plugin.hpp"
 #include "sim/experiment/metrics.hpp"
+#include "sim/experiment/safety.hpp"
 #include "sim/experiment/scenario.hpp"
 #include "sim/experiment/trajectory.hpp"
 
@@ -20,6 +21,17 @@ struct RunConfig {
   double duration = 0;  // s; the run computes round(duration / T) + 1 periods
   PoseSource pose_source = PoseSource::odometry;
   Pose2 start_pose;  // where the odometry frame starts in the reference frame
+  // What is sent is the controller's output clamped to these (sim/experiment/safety.hpp); the
+  // caller fills in the robot's own top speeds (effective_limits).
+  CommandLimits limits;
+  // The floor cleared for the robot, in the frame of log.csv's x, y (odometry placed at the
+  // start pose): leaving it brakes the robot to rest on zero commands and ends the run, fenced.
+  std::optional<Fence> fence;
+  double deadline = 0;          // s of wall time for one compute; 0: T
+  int deadline_misses = 3;      // computes over it in a row that stop the robot
+  bool deadline_stops = false;  // act on them (a real robot); otherwise they are only counted
+  // s of the robot's time a fenced run may take to come to rest before it is stopped outright.
+  double brake_timeout = 5;
 };
 
 // One row of log.csv: SI units; the *_true fields are NaN when the backend has no ground truth.
@@ -28,9 +40,12 @@ struct LogRow {
   double t = 0, x_ref = 0, y_ref = 0;
   double x = 0, y = 0, theta = 0, v = 0, w = 0;  // what the controller saw
   double v_ref = 0, w_ref = 0;                   // the kinematic layer's references
-  double v_cmd = 0, w_cmd = 0;                   // what was sent
+  double v_cmd = 0, w_cmd = 0;                   // what was sent (after the caps)
   double x_true = none, y_true = none, theta_true = none, v_true = none, w_true = none;
   double contact = none;  // 1 if the robot touched an obstacle during the period before, else 0
+  // The controller's own output, before the caps; none while a fenced run brakes (the
+  // controller is no longer asked) and in logs the controller did not write (serve's).
+  double v_ctl = none, w_ctl = none;
 };
 
 // The header line of log.csv, and one row formatted for it (no trailing newline).
@@ -49,7 +64,9 @@ struct LogTruth {
 LogRow make_log_row(double t, const Pose2& start, const RobotReport& report,
                     const std::optional<LogTruth>& truth);
 
-enum class RunStatus { running, complete, interrupted, failed };
+// fenced: the robot left RunConfig::fence and was braked to rest; overrun: the controller missed
+// its deadline RunConfig::deadline_misses times in a row and the robot was stopped.
+enum class RunStatus { running, complete, interrupted, failed, fenced, overrun };
 // Its name as logs, tables and the Python module print it: "running", "complete", ...
 const char* status_name(RunStatus s);
 
@@ -67,9 +84,12 @@ class TrackingRun {
   std::size_t period() const { return n_; }
   double time() const { return n_ * config_.T; }
 
-  // The control half of a period: read the report, compute, write the command, log. Returns
-  // the row logged. On a controller or backend error the robot is stopped, status becomes
-  // failed, and no row is returned. After the last period the robot is stopped: complete.
+  // The control half of a period: read the report, check the fence, compute, clamp, write the
+  // command, log. Returns the row logged. On a controller or backend error the robot is
+  // stopped, status becomes failed, and no row is returned. After the last period the robot is
+  // stopped: complete. Outside the fence zero is written at once and the following periods
+  // brake to rest (rows logged, the controller not asked), then the robot is stopped: fenced.
+  // A deadline stop stops the robot before its row is returned: overrun.
   std::optional<LogRow> step();
   // The other half: lets the period pass (by default backend.advance(T); a recorder passes its
   // own, which splits the period into video frames). A backend error fails the run.
@@ -82,6 +102,7 @@ class TrackingRun {
   Metrics metrics() const;
 
  private:
+  LogRow brake(LogRow row);  // a period of a fenced run's braking
   Backend& backend_;
   Controller& controller_;
   const Trajectory& reference_;
@@ -90,6 +111,12 @@ class TrackingRun {
   RunStatus status_ = RunStatus::running;
   std::string error_;
   MetricsAccumulator metrics_;
+  CommandLimiter limiter_;
+  SaturationWatch saturation_;
+  DeadlineWatch deadline_;
+  double peak_v_ = 0, peak_w_ = 0;
+  std::optional<double> fence_margin_;  // the smallest seen
+  double braking_since_ = -1;           // s: when the fence was left; < 0 while inside
 };
 
 }  // namespace tracklab

@@ -70,6 +70,10 @@ std::unique_ptr<Backend> make_backend(const Scenario& s, const Pose2& start_pose
     arcos.serial = options.serial;
     arcos.lockstep = options.lockstep;
     arcos.dry_run = options.dry_run;
+    // The caps for the firmware too, so it holds the robot to them if the host stalls.
+    auto set = [](double cap) { return std::isfinite(cap) ? cap : 0.0; };
+    arcos.firmware = {set(s.limits.v_max), set(s.limits.w_max), set(s.limits.accel),
+                      set(s.limits.alpha)};
     return std::make_unique<arcos::ArcosBackend>(arcos);
   }
   throw std::runtime_error("backend: unknown backend '" + s.backend +

@@ -45,6 +45,34 @@ void fill_models(Scenario& s, const Controller& controller,
   }
 }
 
+// The caps, the fence and the deadline of a run, each at its backend's default unless set.
+// Checked against the connected robot before its motors are enabled.
+void configure_safety(PreparedRun& run, const SafetyOptions& o) {
+  const Scenario& s = run.scenario;
+  const bool real = s.backend == "arcos";
+  CommandLimits caps = s.limits;
+  caps.soft_start = o.soft_start.value_or(real ? 1.0 : 0.0);
+  check_limits(caps, run.backend->limits());
+  run.config.limits = effective_limits(caps, run.backend->limits());
+  if (o.fence && o.no_fence) throw std::runtime_error("--fence: a box or none, not both");
+  if (o.fence)
+    run.config.fence = o.fence;
+  else if (real && !o.no_fence)
+    run.config.fence = fence_around(*run.reference, s.duration, s.T, 1.0);
+  if (run.config.fence &&
+      !run.config.fence->contains(run.config.start_pose.x, run.config.start_pose.y))
+    throw std::runtime_error("--fence " + format_fence(*run.config.fence) +
+                             ": the robot starts outside it, at (" +
+                             format_number(run.config.start_pose.x) + ", " +
+                             format_number(run.config.start_pose.y) + ")");
+  if (o.deadline && !(*o.deadline > 0))
+    throw std::runtime_error("--deadline: expected a number > 0 s");
+  if (o.deadline_misses < 1) throw std::runtime_error("--deadline-misses: expected at least 1");
+  run.config.deadline = o.deadline.value_or(s.T);
+  run.config.deadline_misses = o.deadline_misses;
+  run.config.deadline_stops = o.deadline_stops.value_or(real);
+}
+
 }  // namespace
 
 std::pair<RobotProfile::Fopdt, RobotProfile::Fopdt> load_models(
@@ -119,7 +147,9 @@ PreparedRun prepare_run(const Scenario& scenario, const std::optional<fs::path>&
   if (!plant.models) plant.models = models;
   run.backend = make_backend(s, run.config.start_pose, plant);
   check_period(*run.backend, s.T);
-  run.controller->configure(s.controller.params, s.T, run.backend->limits());
+  configure_safety(run, backend_options.safety);
+  run.controller->configure(s.controller.params, s.T,
+                            capped(run.backend->limits(), run.config.limits));
   run.provenance = provenance_yaml(run, backend_options);
   s.controller.params.clear();
   for (const auto& [name, value] : run.controller->resolved_params())
@@ -149,6 +179,19 @@ std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
   for (PreparedRun* r : runs)
     loops.push_back(
         std::make_unique<TrackingRun>(*r->backend, *r->controller, *r->reference, r->config));
+  // Every check has passed (the run's in prepare_run, the folders' and the loops' here): the
+  // motors are enabled last, just before the logs open and the first period. A robot that
+  // cannot be enabled leaves every other one stopped.
+  try {
+    for (PreparedRun* r : runs) r->backend->activate();
+  } catch (const std::exception& e) {
+    std::string why = e.what();
+    for (PreparedRun* r : runs) {
+      r->backend->stop();
+      if (!r->backend->stop_error().empty()) why += " (" + r->backend->stop_error() + ")";
+    }
+    throw std::runtime_error(why);
+  }
   std::vector<RunOutcome> outcomes(runs.size());
   std::vector<std::unique_ptr<AtomicFile>> logs(runs.size());
   for (std::size_t i = 0; i < runs.size() && i < out_dirs.size(); ++i) {

@@ -16,6 +16,7 @@
 #include "sim/core/backend.hpp"
 #include "sim/core/folder_lock.hpp"
 #include "sim/experiment/controller_plugin.hpp"
+#include "sim/experiment/safety.hpp"
 #include "sim/experiment/scenario.hpp"
 #include "sim/experiment/tracking_run.hpp"
 #include "sim/experiment/trajectory.hpp"
@@ -33,6 +34,17 @@ struct RunControl {
   std::function<void(double done, double total)> progress;
 };
 
+// The stops of a run that the scenario file does not carry; each unset one takes its backend's
+// default (a real robot's are on, a simulation's off).
+struct SafetyOptions {
+  std::optional<double> soft_start;    // s: the caps ramp from 0 [1 on arcos, 0 elsewhere]
+  std::optional<Fence> fence;          // m, log.csv's frame [arcos: the reference's extent + 1 m]
+  bool no_fence = false;               // --fence none: no fence, even on arcos
+  std::optional<double> deadline;      // s of wall time per compute [T]
+  int deadline_misses = 3;             // in a row, to stop the robot
+  std::optional<bool> deadline_stops;  // [on arcos only: a simulation's time waits for it]
+};
+
 // Options of the backend that the scenario file does not carry (hardware addresses).
 struct BackendOptions {
   std::string serial;   // --serial DEVICE
@@ -40,6 +52,7 @@ struct BackendOptions {
   bool dry_run = false;
   bool lockstep = false;  // --lockstep: arcos against `tracklab serve --lockstep`
   std::optional<std::filesystem::path> models;  // --models FILE: --backend model's plant
+  SafetyOptions safety;
 };
 
 // The FOPDT models of a run: from `models` (a `tracklab identify` YAML) or else the scenario's
@@ -63,8 +76,9 @@ struct PreparedRun {
 using ControllerFactory = std::function<Controller(const std::string& name)>;
 
 // Loads the plugin (through `factory` when given), fills the FOPDT model parameters from
-// `models` (a `tracklab identify` YAML) or else the robot profile, configures the controller and
-// builds the backend.
+// `models` (a `tracklab identify` YAML) or else the robot profile, builds the backend (connected,
+// motors off), checks the period and the caps against it and configures the controller with the
+// caps as its limits. The motors are enabled by execute_runs, after the output folders.
 // With drop_undeclared, controller.<param> keys this plugin does not declare are left out (a
 // comparison applies one scenario to plugins with different parameters).
 PreparedRun prepare_run(const Scenario& scenario,

@@ -37,7 +37,7 @@ TEST_F(Cli, RunWritesTheThreeOutputs) {
   const std::string log = slurp(dir_ / "a/log.csv");
   EXPECT_EQ(log.substr(0, log.find('\n')),
             "t,x_ref,y_ref,x,y,theta,v,w,v_ref,w_ref,v_cmd,w_cmd,x_true,y_true,theta_true,"
-            "v_true,w_true,contact");
+            "v_true,w_true,contact,v_ctl,w_ctl");
   // 5 s at T = 0.1 s: samples at 0, 0.1, ..., 5.0 -> 51 rows after the header.
   EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 52);
   const std::string metrics = slurp(dir_ / "a/metrics.json");

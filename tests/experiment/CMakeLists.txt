@@ -5,4 +5,4 @@ tracklab_add_gtests(LIBS tracklab_experiment
 # The run loop's stops, on a spy backend, with the misbehaving test plugin of tests/controllers
 # (defined later; a target dependency is resolved when the build is generated).
 tracklab_add_gtests(LIBS tracklab_experiment TESTS experiment_tracking_run_test)
-add_dependencies(experiment_tracking_run_test ctl_plugin_faulty)
+add_dependencies(experiment_tracking_run_test ctl_plugin_faulty ctl_plugin_sleepy)

@@ -4,6 +4,8 @@
 // (odometry in the reference frame, or the truth on request) against what the log carries.
 #include <gtest/gtest.h>
 
+#include <sstream>
+
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -244,7 +246,13 @@ TEST(TrackingRunPose, TruthWithoutGroundTruthIsRefused) {
   const auto row = run.step();
   ASSERT_TRUE(row);
   EXPECT_TRUE(std::isnan(row->x_true));
-  EXPECT_EQ(format_log_row(*row).substr(format_log_row(*row).size() - 5), ",,,,,");
+  // Columns 13-18 (x_true .. contact) empty; v_ctl, w_ctl after them are the controller's.
+  std::vector<std::string> fields;
+  std::stringstream line(format_log_row(*row));
+  for (std::string f; std::getline(line, f, ',');) fields.push_back(f);
+  ASSERT_EQ(fields.size(), 20u);
+  for (std::size_t i = 12; i < 18; ++i) EXPECT_EQ(fields[i], "") << i;
+  EXPECT_NE(fields[18], "");
 }
 
 TEST(TrackingRunConfig, BadPeriodOrDurationIsRefused) {
@@ -257,6 +265,96 @@ TEST(TrackingRunConfig, BadPeriodOrDurationIsRefused) {
   EXPECT_THROW(TrackingRun(f.robot, ok, *f.line, rc), std::runtime_error);
   EXPECT_STREQ(status_name(RunStatus::failed), "failed");
   EXPECT_STREQ(status_name(RunStatus::running), "running");
+}
+
+}  // namespace
+}  // namespace tracklab
+
+namespace tracklab {
+namespace {
+
+const std::string kSleepy =
+    std::string(TRACKLAB_BINARY_DIR) + "/tests/controllers/plugins/libtracklab_sleepy.so";
+
+// What is written is the controller's output clamped to the caps; the log keeps both.
+TEST(TrackingRunGuard, TheCapsClampWhatIsWrittenAndTheLogKeepsBoth) {
+  Fixture f;
+  Controller c = faulty("ok", "0.2");
+  RunConfig rc = config(0.3);
+  rc.limits.v_max = 0.15;
+  TrackingRun run(f.robot, c, *f.line, rc);
+  const auto row = run.step();
+  ASSERT_TRUE(row);
+  EXPECT_EQ(row->v_ctl, 0.2);
+  EXPECT_EQ(row->v_cmd, 0.15);
+  ASSERT_EQ(f.robot.writes.size(), 1u);
+  EXPECT_EQ(f.robot.writes[0].v, 0.15);
+}
+
+// sleepy takes 30 ms per compute from period 2 on, against a 10 ms deadline. Acted on (a real
+// robot), the third late compute in a row stops the robot within its step() and its command is
+// never written: periods 0-3 written, period 4 not. Counted only (a simulation), the run goes on
+// to its end with every miss counted.
+TEST(TrackingRunGuard, TheDeadlineStopsTheRobotBeforeTheLateCommandOrIsOnlyCounted) {
+  for (bool acts : {true, false}) {
+    SCOPED_TRACE(acts);
+    Fixture f;
+    Controller c = Controller::load(kSleepy);
+    c.configure({{"v", "0.1"}, {"sleep", "0.03"}, {"after", "2"}}, 0.1, {1.2, 5.0});
+    RunConfig rc = config(0.6);  // 7 periods
+    rc.deadline = 0.01;
+    rc.deadline_misses = 3;
+    rc.deadline_stops = acts;
+    TrackingRun run(f.robot, c, *f.line, rc);
+    while (!run.done()) {
+      run.step();
+      run.advance();
+    }
+    if (acts) {
+      EXPECT_EQ(run.status(), RunStatus::overrun);
+      EXPECT_EQ(f.robot.writes.size(), 4u);
+      EXPECT_EQ(f.robot.calls.back(), "stop");
+      EXPECT_TRUE(f.robot.nothing_after_stop());
+      EXPECT_EQ(run.metrics().deadline_misses, 3u);
+      EXPECT_EQ(run.metrics().stopped_by, "deadline");
+    } else {
+      EXPECT_EQ(run.status(), RunStatus::complete);
+      EXPECT_EQ(f.robot.writes.size(), 7u);
+      EXPECT_EQ(run.metrics().deadline_misses, 5u);  // periods 2-6
+    }
+  }
+}
+
+// The spy's odometry (0.1, 0.2) is outside a fence from (1, 1) to (2, 2): the first step writes
+// zero at once (the controller's 0.2 m/s never goes out), the following periods keep writing
+// zero while the robot reports it is moving (0.25 m/s), and after brake_timeout the robot is
+// stopped: fenced, with every row logged.
+TEST(TrackingRunGuard, LeavingTheFenceWritesZeroAtOnceAndStopsAfterTheBraking) {
+  Fixture f;
+  Controller c = faulty("ok", "0.2");
+  RunConfig rc = config(2.0);
+  rc.fence = Fence{1, 1, 2, 2};
+  rc.brake_timeout = 0.3;
+  TrackingRun run(f.robot, c, *f.line, rc);
+  std::size_t rows = 0;
+  while (!run.done()) {
+    if (auto row = run.step()) {
+      ++rows;
+      EXPECT_EQ(row->v_cmd, 0);
+      EXPECT_TRUE(std::isnan(row->v_ctl));
+    }
+    run.advance();
+  }
+  EXPECT_EQ(run.status(), RunStatus::fenced);
+  ASSERT_FALSE(f.robot.writes.empty());
+  EXPECT_EQ(f.robot.calls.front(), "write");
+  for (const Twist2& w : f.robot.writes) EXPECT_EQ(w.v, 0);
+  // t = 0 (the crossing), 0.1, 0.2 written; at t = 0.3 the braking has lasted brake_timeout.
+  EXPECT_EQ(rows, 4u);
+  EXPECT_EQ(f.robot.writes.size(), 3u);
+  EXPECT_EQ(f.robot.calls.back(), "stop");
+  EXPECT_TRUE(f.robot.nothing_after_stop());
+  EXPECT_NEAR(*run.metrics().fence_margin, 0.1 - 1, 1e-12);
 }
 
 }  // namespace

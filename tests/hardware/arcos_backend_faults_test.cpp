@@ -190,10 +190,11 @@ ArcosOptions quick(std::vector<std::string>* lines = nullptr) {
   return o;
 }
 
-// The error the constructor throws, "" if it does not.
+// The error the constructor or activate() throws, "" if neither does.
 std::string handshake_error(ScriptedRobot& robot, ArcosOptions o) {
   try {
     ArcosBackend b(robot.client(), std::move(o));
+    b.activate();
   } catch (const ArcosError& e) {
     return e.what();
   }
@@ -205,6 +206,7 @@ TEST(ArcosBackendOverATransport, HandshakesDrivesAndStopsOverAnOpenStream) {
   ScriptedRobot robot(Firmware{});
   {
     ArcosBackend b(robot.client(), quick());
+    b.activate();
     EXPECT_EQ(b.name(), "arcos:tracklab(Pioneer/p3dx-sh)");
     // CONFIG's defaults are all zero: no maximum given, so the conservative fallback limits.
     EXPECT_DOUBLE_EQ(b.limits().v_max, 0.5);
@@ -229,6 +231,7 @@ TEST(ArcosBackendHandshake, ASessionLeftOpenIsClosedAndTheHandshakeStartsAgain) 
   fw.left_open = true;
   ScriptedRobot robot(fw);
   ArcosBackend b(robot.client(), quick());
+  b.activate();
   const auto heard = robot.heard();
   ASSERT_GE(heard.size(), 5u);
   EXPECT_EQ(std::vector<Bytes>(heard.begin(), heard.begin() + 5),
@@ -276,11 +279,13 @@ TEST(ArcosBackendHandshake, TheOldP3dxSubclassScalesPositions) {
   fw.sync2_reply = encode(Identity{"old", "Pioneer", "p3dx"});
   ScriptedRobot robot(fw);
   ArcosBackend b(robot.client(), quick());
+  b.activate();
   EXPECT_EQ(b.name(), "arcos:old(Pioneer/p3dx)");
-  // Every SIP moves x by 10 units. The handshake takes the third SIP as the origin's report (x =
-  // 30 units, counted from 0 since SETO); each advance takes one more: 80 units after five.
+  // Every SIP moves x by 10 units. activate() drops the SIP that came with CONFIG (motors off),
+  // skips the two after ENABLE and SETO and takes the fourth as the origin's report (x = 40
+  // units, counted from 0 since SETO); each advance takes one more: 90 units after five.
   for (int k = 0; k < 5; ++k) b.advance(0.1);
-  EXPECT_NEAR(b.read().odom.x, 80 * 0.485e-3, 1e-12);
+  EXPECT_NEAR(b.read().odom.x, 90 * 0.485e-3, 1e-12);
 }
 
 // No CONFIG reply: conservative limits (0.5 m/s, 50 deg/s), said on the log, and commands are
@@ -291,6 +296,7 @@ TEST(ArcosBackendHandshake, WithoutConfigTheLimitsAreConservative) {
   ScriptedRobot robot(fw);
   std::vector<std::string> lines;
   ArcosBackend b(robot.client(), quick(&lines));
+  b.activate();
   EXPECT_DOUBLE_EQ(b.limits().v_max, 0.5);
   EXPECT_NEAR(b.limits().w_max, 50 * std::numbers::pi / 180, 1e-9);
   bool said = false;
@@ -370,6 +376,7 @@ TEST(ArcosBackendReports, JunkBetweenReportsIsCountedAndIgnored) {
   fw.before_each_sip.insert(fw.before_each_sip.end(), flipped.begin(), flipped.end());
   ScriptedRobot robot(fw);
   ArcosBackend b(robot.client(), quick());
+  b.activate();
   const auto before = b.stats();
   for (int k = 0; k < 5; ++k) b.advance(0.1);
   const auto after = b.stats();
@@ -379,9 +386,9 @@ TEST(ArcosBackendReports, JunkBetweenReportsIsCountedAndIgnored) {
   EXPECT_EQ(after.bad_reports - before.bad_reports, 5u);
   EXPECT_EQ(after.rx.bad_checksum - before.rx.bad_checksum, 5u);
   EXPECT_NEAR(b.read().t, 0.5, 1e-12);
-  // 10 mm per good SIP: the origin at the handshake's third (30 mm), 80 mm five SIPs later; the
-  // flipped SIP's x of 20 m never counted.
-  EXPECT_NEAR(b.read().odom.x, 0.080, 1e-12);
+  // 10 mm per good SIP: the origin at activate()'s fourth (40 mm: the one with CONFIG dropped,
+  // two skipped), 90 mm five SIPs later; the flipped SIP's x of 20 m never counted.
+  EXPECT_NEAR(b.read().odom.x, 0.090, 1e-12);
 }
 
 // The robot hangs up mid-run. The next command finds the link dead: an error saying so, and
@@ -391,6 +398,7 @@ TEST(ArcosBackendLink, ARobotThatHangsUpFailsTheNextCommandAndTheStopSaysSo) {
   {
     ScriptedRobot robot(Firmware{});
     ArcosBackend b(robot.client(), quick());
+    b.activate();
     b.advance(0.1);
     robot.hang_up();
     try {
@@ -408,6 +416,7 @@ TEST(ArcosBackendLink, ARobotThatHangsUpFailsTheNextCommandAndTheStopSaysSo) {
   {
     ScriptedRobot robot(Firmware{});
     ArcosBackend b(robot.client(), quick());
+    b.activate();
     robot.hang_up();
     b.stop();
     EXPECT_NE(b.stop_error().find("the stop could not be sent: "), std::string::npos)
@@ -422,6 +431,7 @@ TEST(ArcosBackendConnect, UnreachableOrMalformedAddressesAreRefused) {
   o.connect = "127.0.0.1:1";  // a privileged port nothing listens on here
   try {
     ArcosBackend b(o);
+    b.activate();
     ADD_FAILURE() << "connected to nothing";
   } catch (const ArcosError& e) {
     EXPECT_NE(std::string(e.what()).find("cannot reach the robot: "), std::string::npos)
@@ -432,6 +442,7 @@ TEST(ArcosBackendConnect, UnreachableOrMalformedAddressesAreRefused) {
   o.serial = "/nonexistent/ttyUSB9";
   try {
     ArcosBackend b(o);
+    b.activate();
     ADD_FAILURE() << "opened a missing serial device";
   } catch (const ArcosError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/ttyUSB9"), std::string::npos) << e.what();

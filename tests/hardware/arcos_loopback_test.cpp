@@ -72,6 +72,7 @@ TEST(ArcosLoopback, HandshakeLimitsAndMotionAtTheCommandedSpeed) {
   ServerThread st(1.0);
   st.start();
   ArcosBackend b(quiet(st.port));
+  b.activate();
   EXPECT_EQ(b.identity().name, "tracklab");
   EXPECT_EQ(b.identity().robot_class, "Pioneer");
   EXPECT_EQ(b.identity().subclass, "p3dx-sh");
@@ -109,6 +110,7 @@ TEST(ArcosLoopback, CommandsAreClampedToTheLimits) {
   auto o = quiet(st.port);
   o.v_max = 0.4;
   ArcosBackend b(o);
+  b.activate();
   EXPECT_DOUBLE_EQ(b.limits().v_max, 0.4);
   b.write({5.0, -50.0});
   b.advance(0.1);
@@ -122,6 +124,7 @@ TEST(ArcosLoopback, ClientsOneAfterAnotherAndASecondOneRefused) {
   st.start();
   {
     ArcosBackend a(quiet(st.port));
+    a.activate();
     auto o = quiet(st.port);
     o.handshake_timeout = 0.3;
     EXPECT_THROW(ArcosBackend second(o), ArcosError);
@@ -129,6 +132,7 @@ TEST(ArcosLoopback, ClientsOneAfterAnotherAndASecondOneRefused) {
     EXPECT_NO_THROW(a.advance(0.2));  // the first client is unaffected
   }
   ArcosBackend next(quiet(st.port));  // after CLOSE, a new client is served
+  next.activate();
   next.advance(0.1);
   next.stop();
   st.stop();
@@ -273,6 +277,7 @@ TEST(ArcosLoopback, ReportTimeoutStopsTheRobotBeforeTheErrorIsThrown) {
   auto o = quiet(hs.port);
   o.report_timeout = 0.3;
   ArcosBackend b(o);
+  b.activate();
   b.write({0.3, 0});
   b.advance(0.1);
   ASSERT_TRUE(wait_until([&] { return hs.robot.target().v == 0.3; }, 10s));
@@ -291,6 +296,7 @@ TEST(ArcosLoopback, ServerSilentOrGoneMakesTheClientStopAndThrow) {
   auto o = quiet(st->port);
   o.report_timeout = 0.3;
   ArcosBackend b(o);
+  b.activate();
   b.advance(0.1);
   st->quit = true;  // the server's loop stops: the socket stays, reports stop
   st->th.join();
@@ -312,6 +318,7 @@ TEST(ArcosLoopback, ServerSilentOrGoneMakesTheClientStopAndThrow) {
   auto st2 = std::make_unique<ServerThread>(1.0);
   st2->start();
   ArcosBackend b2(quiet(st2->port));
+  b2.activate();
   b2.advance(0.1);
   st2.reset();
   try {
@@ -374,6 +381,7 @@ TEST(ArcosLoopback, CorruptedAndDroppedBytesAreCountedAndTheClientKeepsGoing) {
   st.start();
   ManglingProxy proxy(st.port);
   ArcosBackend b(quiet(proxy.listener.port()));
+  b.activate();
   for (int k = 0; k < 40; ++k) {
     b.write({0.3, 0});
     b.advance(0.1);
@@ -408,6 +416,7 @@ TEST(ArcosLoopback, HostileInputDropsTheConnectionNotTheServer) {
     c.send(Bytes{0xfa, 0xfb, 0xff, 0xfa, 0xfb, 0x06, 0x0b, 0x3b});
   }
   ArcosBackend b(quiet(st.port));  // the server still serves
+  b.activate();
   b.write({0.2, 0});
   EXPECT_NO_THROW(b.advance(0.3));
   b.stop();
@@ -428,6 +437,7 @@ TEST(ArcosSerial, BackendOverAPtyPairWithHostBaud) {
   o.host_baud = 38400;
   {
     ArcosBackend b(o);
+    b.activate();
     EXPECT_EQ(b.config().auto_baud, 2);  // a serial line offers HOSTBAUD
     EXPECT_EQ(b.identity().subclass, "p3dx-sh");
     for (int k = 0; k < 15; ++k) {
@@ -439,6 +449,7 @@ TEST(ArcosSerial, BackendOverAPtyPairWithHostBaud) {
   }
   // A second session on the same line after CLOSE.
   ArcosBackend again(o);
+  again.activate();
   again.advance(0.1);
   again.stop();
   st.stop();
@@ -455,6 +466,7 @@ TEST(ArcosDryRun, PrintsDecodedPacketsAndOpensNothing) {
   o.v_max = 0.5;
   o.print = [&](const std::string& s) { lines.push_back(s); };
   ArcosBackend b(o);
+  b.activate();
   b.write({0.25, -10 * std::numbers::pi / 180});
   b.write({2.0, 0});  // clamped to 0.5 m/s
   b.advance(0.1);

@@ -65,6 +65,7 @@ TEST(ServedWorld, ClientDrivesMoveHeadAndDhead) {
     o.lockstep = true;
     o.print = [](const std::string&) {};
     ArcosBackend b(o);
+    b.activate();
     auto wait = [&](double seconds) {
       for (int k = 0; k < std::lround(seconds / 0.1); ++k) b.advance(0.1);
       return b.read();
@@ -421,6 +422,7 @@ TEST(ServedWorld, LockstepRunIsTheDirectSimulationAtEveryPhysicsRate) {
       o.lockstep = true;
       o.print = [](const std::string&) {};
       ArcosBackend b(o);
+      b.activate();
       for (int k = 0; k < kPeriods; ++k) {
         got.push_back(b.read());
         b.write(command(k));

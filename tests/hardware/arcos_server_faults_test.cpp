@@ -119,6 +119,7 @@ TEST(ArcosServerSerial, ALineThatRefusesTheNewRateKeepsTheOldAndServesOn) {
   c.print = [](const std::string&) {};
   {
     ArcosBackend b(TcpTransport::adopt(fds[1], "socketpair"), c);
+    b.activate();
     EXPECT_EQ(b.config().auto_baud, 2);  // offered on a serial line
     for (int k = 0; k < 5; ++k) {
       b.write({0.2, 0});

@@ -109,6 +109,7 @@ struct GoodClient {
     th = std::thread([this, port] {
       try {
         ArcosBackend b(quiet(port));
+        b.activate();
         auto last = Clock::now();
         while (!quit) {
           b.write({0.1, 0});
@@ -353,6 +354,7 @@ TEST(ArcosServer, SilentOrHalfOpenClientsLoseTheRobotAfterTheirDeadline) {
   }
   // The robot is free for the next client.
   ArcosBackend next(quiet(s.ports[0]));
+  next.activate();
   next.advance(0.1);
   next.stop();
   good.finish();
@@ -559,6 +561,7 @@ TEST(ArcosLockstep, AClientThatDoesNotOptInIsServedAsUsual) {
   std::thread th([&] { server.run(quit); });
   {
     ArcosBackend b(quiet(port));  // an ARIA-like client: no STEP ever
+    b.activate();
     for (int k = 0; k < 5; ++k) {
       b.write({0.2, 0});
       b.advance(0.1);
@@ -590,6 +593,7 @@ TEST(ArcosLockstep, ALockstepClientOnAnOrdinaryServerRunsAtItsPace) {
     auto opt = quiet(port);
     opt.lockstep = true;
     ArcosBackend b(opt);
+    b.activate();
     for (int k = 0; k < 5; ++k) {
       b.write({0.2, 0});
       b.advance(0.1);

@@ -47,6 +47,7 @@ ArcosOptions at(int port) {
 TEST(ArcosSimE2E, VelMovesTheSimulatedRobotAtTheCommandedSpeed) {
   Served s(2.0);
   ArcosBackend b(at(s.port0));
+  b.activate();
   const auto& f = s.profile.firmware;
   EXPECT_NEAR(b.limits().v_max, f.trans_vel_max, 0.0005);  // CONFIG: whole mm/s
   RobotReport r1{}, r2{};
@@ -63,6 +64,7 @@ TEST(ArcosSimE2E, VelMovesTheSimulatedRobotAtTheCommandedSpeed) {
   EXPECT_NEAR(r2.odom.theta, 0, 0.01);
   // Both robots share the world; the second one, never commanded, is still served.
   ArcosBackend other(at(s.port1));
+  other.activate();
   other.advance(0.1);
   EXPECT_NEAR(other.read().odom.x, 0, 1e-9);
 }
@@ -70,6 +72,7 @@ TEST(ArcosSimE2E, VelMovesTheSimulatedRobotAtTheCommandedSpeed) {
 TEST(ArcosSimE2E, PulsesKeepTheWatchdogFedWhileTheControllerIsIdle) {
   Served s(4.0);
   ArcosBackend b(at(s.port0));
+  b.activate();
   for (int k = 0; k < 20; ++k) {
     b.write({0.3, 0});
     b.advance(0.1);

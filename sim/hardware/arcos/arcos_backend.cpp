@@ -39,8 +39,6 @@ ArcosBackend::ArcosBackend(ArcosOptions options) : opt_(std::move(options)) {
     send(command(cmd::kSync2));
     send(command(cmd::kOpen));
     send(command(cmd::kConfig, 1));
-    send(command(cmd::kEnable, 1));
-    if (opt_.reset_odometry) send(command(cmd::kSetO));
     return;
   }
   connect();
@@ -194,6 +192,7 @@ void ArcosBackend::handshake() {
       if (auto m = decode_motor_report(*p)) take_report(*m);
     }
   }
+  have_config_ = have_config;
   if (have_config) {
     double v = units::mm_to_m(std::min(config_.trans_vel_max, config_.trans_vel_top));
     double w = units::deg_to_rad(std::min(config_.rot_vel_max, config_.rot_vel_top));
@@ -219,11 +218,48 @@ void ArcosBackend::handshake() {
       fail(std::string("HOSTBAUD: ") + e.what());
     }
   }
+}
 
+std::vector<std::vector<std::uint8_t>> ArcosBackend::cap_commands(bool restore) const {
+  std::vector<std::vector<std::uint8_t>> out;
+  const ArcosOptions::FirmwareCaps& c = opt_.firmware;
+  // Rounded down to the wire's whole units: a cap is never raised by its conversion.
+  auto mm = [](double si) { return units::saturate(std::floor(units::m_to_mm(si)), 1, 32767); };
+  auto deg = [](double si) { return units::saturate(std::floor(units::rad_to_deg(si)), 1, 32767); };
+  if (c.v_max > 0)
+    out.push_back(command(cmd::kSetV,
+                          restore ? config_.trans_vel_max : mm(std::min(c.v_max, limits_.v_max))));
+  if (c.w_max > 0)
+    out.push_back(command(cmd::kSetRv,
+                          restore ? config_.rot_vel_max : deg(std::min(c.w_max, limits_.w_max))));
+  if (c.accel > 0) out.push_back(command(cmd::kSetA, restore ? config_.trans_acc : mm(c.accel)));
+  if (c.alpha > 0) out.push_back(command(cmd::kSetRa, restore ? config_.rot_acc : deg(c.alpha)));
+  return out;
+}
+
+void ArcosBackend::require_active(const char* what) const {
+  if (stopped_) throw ArcosError(std::string("ArcosBackend: ") + what + " after stop()");
+  if (!active_) throw ArcosError(std::string("ArcosBackend: ") + what + " before activate()");
+}
+
+void ArcosBackend::activate() {
+  if (stopped_) throw ArcosError("ArcosBackend: activate after stop()");
+  if (active_) return;
+  // The reports sent between OPEN and now (while the run was being checked) are of a robot
+  // with its motors off and the odometry not yet reset: none of them may count as the first.
+  if (!opt_.dry_run)
+    while (receive(clock::now() + milliseconds(1))) {
+    }
   send(command(cmd::kEnable, 1));
+  active_ = true;
   if (opt_.reset_odometry) send(command(cmd::kSetO));
+  // Without CONFIG there is nothing to restore at stop(): the caps are written all the same
+  // (the robot's safety outweighs its settings), and the restore is skipped.
+  for (const auto& f : cap_commands(false)) send(f);
+  caps_written_ = have_config_;
   send(command(cmd::kVel, 0));
   send(command(cmd::kRVel, 0));
+  if (opt_.dry_run) return;
   // Lockstep: STEP 0 asks for this instant's report (the world has not moved since OPEN, so it
   // is already SETO's) and the run starts where the robot was placed, as a direct simulation
   // does. Otherwise skip the reports produced before SETO took effect; fail if none come at all.
@@ -289,7 +325,7 @@ void ArcosBackend::take_report(const MotorReport& m) {
 }
 
 void ArcosBackend::write(const Twist2& c) {
-  if (stopped_) throw ArcosError("ArcosBackend: write after stop()");
+  require_active("write");
   double v = std::isfinite(c.v) ? std::clamp(c.v, -limits_.v_max, limits_.v_max) : 0.0;
   double w = std::isfinite(c.w) ? std::clamp(c.w, -limits_.w_max, limits_.w_max) : 0.0;
   send(command(cmd::kVel, units::speed_mm(v)));
@@ -298,13 +334,13 @@ void ArcosBackend::write(const Twist2& c) {
 }
 
 void ArcosBackend::send_command(std::uint8_t id, int value) {
-  if (stopped_) throw ArcosError("ArcosBackend: send_command after stop()");
+  require_active("send_command");
   send(command(id, value));
   wrote_this_period_ = true;
 }
 
 void ArcosBackend::advance(double period) {
-  if (stopped_) throw ArcosError("ArcosBackend: advance after stop()");
+  require_active("advance");
   if (!(period > 0)) throw std::invalid_argument("advance: period must be > 0 s");
   const double t_now = report_.t;
   if (!wrote_this_period_ || t_now - last_pulse_ >= opt_.pulse_period - 1e-9) {
@@ -355,8 +391,13 @@ void ArcosBackend::stop() noexcept {
     stop_error_ = "the link to the robot is gone (" + link_lost_ + "): the stop could not be sent";
   // Each packet on its own: a dead link must not skip the rest, and nothing may leave here.
   try {
-    for (const auto& f : {command(cmd::kVel, 0), command(cmd::kRVel, 0), command(cmd::kEnable, 0),
-                          command(cmd::kClose)}) {
+    // The stop first; then the robot's own caps back, so the next program finds it as it was.
+    std::vector<std::vector<std::uint8_t>> frames = {command(cmd::kVel, 0), command(cmd::kRVel, 0)};
+    if (caps_written_)
+      for (auto& f : cap_commands(true)) frames.push_back(std::move(f));
+    frames.push_back(command(cmd::kEnable, 0));
+    frames.push_back(command(cmd::kClose));
+    for (const auto& f : frames) {
       try {
         if (opt_.dry_run) {
           send(f);

@@ -1,5 +1,6 @@
-// The real robot (or any ARCOS server) as a tracklab::Backend: handshake, ENABLE, VEL + RVEL each
-// control period, PULSE, the cycle chained to the motor reports, a stop on every exit path.
+// The real robot (or any ARCOS server) as a tracklab::Backend: the handshake and CONFIG at
+// construction, ENABLE and the firmware's caps at activate(), VEL + RVEL each control period,
+// PULSE, the cycle chained to the motor reports, a stop on every exit path.
 #pragma once
 
 #include <chrono>
@@ -33,14 +34,22 @@ struct ArcosOptions {
   double pulse_period = 0.5;               // s of robot time between PULSEs
   bool reset_odometry = true;              // SETO after the handshake: odometry starts at 0
   double v_max = 0, w_max = 0;             // m/s, rad/s: further caps below CONFIG's (0 = none)
-  bool dry_run = false;                    // print the packets, decoded; open nothing
+  // The robot's own limits for this session, written at activate() (SETV, SETRV, SETA, SETRA;
+  // each capped by CONFIG's) and CONFIG's values written back at stop(), after the stop itself:
+  // the firmware holds the robot to them even if the host stalls. 0 = leave the robot's own.
+  struct FirmwareCaps {
+    double v_max = 0, w_max = 0;  // m/s, rad/s: SETV, SETRV
+    double accel = 0, alpha = 0;  // m/s^2, rad/s^2: SETA, SETRA (acceleration; decel untouched)
+  } firmware;
+  bool dry_run = false;   // print the packets, decoded; open nothing
   bool lockstep = false;  // `serve --lockstep`: STEP after each period (others ignore it)
   std::function<void(const std::string&)> print;  // dry-run and log lines; default: stderr
 };
 
 class ArcosBackend : public Backend {
  public:
-  // Opens options.serial or options.connect and runs the handshake; throws ArcosError.
+  // Opens options.serial or options.connect, runs the handshake and reads CONFIG; the motors
+  // stay off until activate(). Throws ArcosError.
   explicit ArcosBackend(ArcosOptions options);
   // Same over an already open stream (a pty, a socket).
   ArcosBackend(std::unique_ptr<Transport> transport, ArcosOptions options);
@@ -52,11 +61,16 @@ class ArcosBackend : public Backend {
   RobotLimits limits() const override { return limits_; }
   double step_period() const override { return sip_cycle_; }  // s, CONFIG's SIP cycle
   std::string step_name() const override { return "motor-report cycles"; }
+  // ENABLE 1, SETO, the firmware caps, VEL 0 + RVEL 0, and the first motor report after them.
+  void activate() override;
+  bool active() const { return active_; }
   RobotReport read() override { return report_; }
   void write(const Twist2& command) override;  // clamped, then VEL and RVEL
   // Waits for the motor reports covering `period` (at least one); t advances by SIP cycles.
   void advance(double period) override;
-  void stop() noexcept override;  // VEL 0, RVEL 0, ENABLE 0, CLOSE; idempotent
+  // VEL 0, RVEL 0, then CONFIG's SETV/SETRV/SETA/SETRA back (if activate() changed them),
+  // ENABLE 0, CLOSE; idempotent.
+  void stop() noexcept override;
   // Any other ARCOS command as the robot takes it (MOVE 1000, HEAD 90, SONAR 0, ...), for
   // programs beyond (v, w): sent now, counts as this period's write. Throws after stop().
   void send_command(std::uint8_t id, int value);
@@ -81,6 +95,9 @@ class ArcosBackend : public Backend {
   void send(const std::vector<std::uint8_t>& frame);
   std::optional<Packet> receive(std::chrono::steady_clock::time_point deadline);
   void take_report(const MotorReport& m);
+  void require_active(const char* what) const;
+  // The firmware caps as commands: activate()'s (the session's) or stop()'s (CONFIG's).
+  std::vector<std::vector<std::uint8_t>> cap_commands(bool restore) const;
   [[noreturn]] void fail(const std::string& why);
 
   ArcosOptions opt_;
@@ -101,8 +118,11 @@ class ArcosBackend : public Backend {
   bool wrote_this_period_ = false;
   double last_pulse_ = -1e9;
   bool stopped_ = false;
-  std::string link_lost_;   // why the link failed, once a read or write on it has
-  std::string stop_error_;  // why stop() could not reach the robot
+  bool active_ = false;
+  bool have_config_ = false;
+  bool caps_written_ = false;  // activate() sent SETV/SETRV/SETA/SETRA: stop() restores them
+  std::string link_lost_;      // why the link failed, once a read or write on it has
+  std::string stop_error_;     // why stop() could not reach the robot
   bool handshaking_ = false;
 };
 
