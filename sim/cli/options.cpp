@@ -1,8 +1,11 @@
 #include "sim/cli/options.hpp"
 
+#include <poll.h>
+#include <termios.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <charconv>
 #include <chrono>
 #include <climits>
@@ -251,6 +254,49 @@ Interrupts::~Interrupts() {
   sigaction(SIGHUP, &g_old_hup, nullptr);
 }
 
+struct StopKey::Saved {
+  termios settings;
+};
+
+bool stdin_is_terminal() {
+  return ::isatty(STDIN_FILENO) == 1;
+}
+
+StopKey::StopKey(Interrupts& interrupts) {
+  if (!stdin_is_terminal()) return;
+  saved_ = std::make_unique<Saved>();
+  if (::tcgetattr(STDIN_FILENO, &saved_->settings) != 0) return;
+  termios raw = saved_->settings;
+  // Each key as it is pressed, unechoed; ISIG stays, so Ctrl-C is still SIGINT.
+  raw.c_lflag &= ~static_cast<tcflag_t>(ICANON | ECHO);
+  raw.c_cc[VMIN] = 1;
+  raw.c_cc[VTIME] = 0;
+  if (::tcsetattr(STDIN_FILENO, TCSANOW, &raw) != 0) return;
+  active_ = true;
+  reader_ = std::jthread([&interrupts](std::stop_token self) {
+    while (!self.stop_requested()) {
+      pollfd p{STDIN_FILENO, POLLIN, 0};
+      const int n = ::poll(&p, 1, 50);
+      if (n < 0 && errno != EINTR) return;
+      if (n <= 0) continue;
+      if (p.revents & (POLLHUP | POLLERR | POLLNVAL)) return;  // no terminal any more
+      char c = 0;
+      if (::read(STDIN_FILENO, &c, 1) == 1) {
+        interrupts.request();
+        return;
+      }
+    }
+  });
+}
+
+StopKey::~StopKey() {
+  if (reader_.joinable()) {
+    reader_.request_stop();
+    reader_.join();
+  }
+  if (active_) ::tcsetattr(STDIN_FILENO, TCSANOW, &saved_->settings);
+}
+
 ProgressBar::ProgressBar(std::string label, bool lines)
     : label_(std::move(label)), tty_(::isatty(STDERR_FILENO) == 1), lines_(lines) {}
 
@@ -275,8 +321,10 @@ void ProgressBar::update(double done, double total, const std::string& detail) {
   const int filled = static_cast<int>(width * f);
   if (filled == last_ && detail.empty()) return;
   last_ = filled;
+  std::string said = detail;
+  if (!hint_.empty()) said += (said.empty() ? "" : ", ") + hint_;
   std::fprintf(stderr, "\r%-16s [%-*s] %g / %g %s\033[K", label_.c_str(), width,
-               std::string(filled, '#').c_str(), done, total, detail.c_str());
+               std::string(filled, '#').c_str(), done, total, said.c_str());
   std::fflush(stderr);
 }
 

@@ -6,6 +6,7 @@
 #include <climits>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <stdexcept>
 #include <stop_token>
 #include <string>
@@ -78,11 +79,35 @@ class Interrupts {
   Interrupts& operator=(const Interrupts&) = delete;
   std::stop_token token() const { return source_.get_token(); }
   bool requested() const { return source_.stop_requested(); }
+  // A stop asked for by other means than a signal (the stop key), the same from then on.
+  void request() { source_.request_stop(); }
 
  private:
   std::stop_source source_;
   std::jthread watcher_;  // turns the handler's flag into a stop request (not signal-safe itself)
 };
+
+// On a terminal (stdin a tty), any key (space, q, Esc, ...) requests a stop on `interrupts`,
+// as Ctrl-C does. The terminal is in raw mode (no echo, no line editing; Ctrl-C still a signal)
+// from construction to destruction and restored then, whichever way the command ends. Not a
+// terminal: nothing is read and active() is false.
+class StopKey {
+ public:
+  explicit StopKey(Interrupts& interrupts);
+  ~StopKey();
+  StopKey(const StopKey&) = delete;
+  StopKey& operator=(const StopKey&) = delete;
+  bool active() const { return active_; }
+
+ private:
+  struct Saved;
+  std::unique_ptr<Saved> saved_;  // the terminal's settings before raw mode
+  bool active_ = false;
+  std::jthread reader_;
+};
+
+// Whether stdin is a terminal a person can answer on.
+bool stdin_is_terminal();
 
 // A one-line progress bar on stderr when it is a terminal; otherwise a line every 10 % with
 // `lines`, nothing without.
@@ -92,13 +117,15 @@ class ProgressBar {
   ~ProgressBar();
   // done out of total, with `detail` (e.g. "3 failed, 1:20 left") after the bar.
   void update(double done, double total, const std::string& detail = {});
+  // Said after the bar on every update on a terminal ("any key stops the robot").
+  void set_hint(std::string hint) { hint_ = std::move(hint); }
   // As a session::RunControl::progress callback.
   auto callback() {
     return [this](double done, double total) { update(done, total); };
   }
 
  private:
-  std::string label_;
+  std::string label_, hint_;
   bool tty_, lines_;
   int last_ = -1;
 };

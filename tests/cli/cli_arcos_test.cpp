@@ -116,9 +116,10 @@ int arcos_run(const fs::path& dir, const std::string& name, std::string* serve_o
     ADD_FAILURE() << "serve printed no port:\n" << serve.output();
     return -1;
   }
-  const auto r = run_command(TRACKLAB_EXE, "run --backend arcos --lockstep --connect 127.0.0.1:" +
-                                               std::to_string(ports[0]) + run_extra + kCommon +
-                                               (dir / name).string());
+  // No soft start, as the direct simulation has none (arcos's default ramps the caps over 1 s).
+  const auto r = run_command(
+      TRACKLAB_EXE, "run --backend arcos --lockstep --soft-start 0 --connect 127.0.0.1:" +
+                        std::to_string(ports[0]) + run_extra + kCommon + (dir / name).string());
   EXPECT_EQ(serve.signal_and_wait(SIGINT), 0) << serve.output();
   if (serve_output) *serve_output = serve.output();
   if (r.rc != 0) ADD_FAILURE() << r.output;

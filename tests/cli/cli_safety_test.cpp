@@ -4,7 +4,13 @@
 // the process dying), exit code 130, the log kept and the metrics marked. And the client's
 // command-line paths that need no robot: --dry-run, serve --robots N on consecutive ports.
 #include <gtest/gtest.h>
+#include <poll.h>
+#include <pty.h>
 #include <signal.h>
+#include <sys/ioctl.h>
+#include <sys/wait.h>
+#include <termios.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <mutex>
@@ -101,6 +107,155 @@ INSTANTIATE_TEST_SUITE_P(IntTermHup, Signals, ::testing::Values(SIGINT, SIGTERM,
                                                                       : "SIGHUP");
                          });
 
+// `tracklab ARGS` with a pseudo-terminal as its controlling terminal (stdin, stdout and
+// stderr), as a user at a terminal runs it; what it writes is read into screen().
+class PtyRun {
+ public:
+  explicit PtyRun(std::vector<std::string> args) {
+    if (::openpty(&master_, &slave_, nullptr, nullptr, nullptr) != 0)
+      throw std::runtime_error("openpty failed");
+    args.insert(args.begin(), TRACKLAB_EXE);
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    pid_ = ::fork();
+    if (pid_ < 0) throw std::runtime_error("fork failed");
+    if (pid_ == 0) {
+      ::setsid();
+      ::ioctl(slave_, TIOCSCTTY, 0);
+      ::dup2(slave_, 0), ::dup2(slave_, 1), ::dup2(slave_, 2);
+      ::close(master_);
+      if (slave_ > 2) ::close(slave_);
+      ::execv(argv[0], argv.data());
+      ::_exit(127);
+    }
+    reader_ = std::thread([this] {
+      while (!done_) {
+        pollfd p{master_, POLLIN, 0};
+        if (::poll(&p, 1, 20) <= 0) continue;
+        char buf[512];
+        const ssize_t n = ::read(master_, buf, sizeof buf);
+        if (n <= 0) return;
+        std::lock_guard l(m_);
+        screen_.append(buf, static_cast<std::size_t>(n));
+      }
+    });
+  }
+  ~PtyRun() {
+    if (!ended_) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+    done_ = true;
+    reader_.join();
+    ::close(master_);
+    ::close(slave_);
+  }
+  bool seen(const std::string& s) {
+    std::lock_guard l(m_);
+    return screen_.find(s) != std::string::npos;
+  }
+  std::string screen() {
+    std::lock_guard l(m_);
+    return screen_;
+  }
+  void type(const std::string& keys) {
+    EXPECT_EQ(::write(master_, keys.data(), keys.size()), static_cast<ssize_t>(keys.size()));
+  }
+  // The exit code; -1 if the program did not end within `limit` (or ended by a signal).
+  int wait(std::chrono::seconds limit) {
+    int status = 0;
+    ended_ = wait_until([&] { return ::waitpid(pid_, &status, WNOHANG) == pid_; }, limit);
+    if (!ended_ || !WIFEXITED(status)) return -1;
+    return WEXITSTATUS(status);
+  }
+  termios terminal() const {
+    termios t{};
+    ::tcgetattr(slave_, &t);
+    return t;
+  }
+
+ private:
+  int master_ = -1, slave_ = -1;
+  pid_t pid_ = -1;
+  bool ended_ = false;
+  std::mutex m_;
+  std::string screen_;
+  std::atomic<bool> done_{false};
+  std::thread reader_;
+};
+
+// On a terminal a key stops the robot as Ctrl-C does: the progress line says so; a `q` written
+// to the terminal ends the run with the stop sent (CLOSE after VEL 0, exit 130, the log kept),
+// and the terminal is back in its own mode (echo, line editing) afterwards.
+TEST(CliSafety, AKeyOnTheTerminalStopsTheRobotAndTheTerminalIsRestored) {
+  ServedRamp served;
+  const TempDir tmp("tracklab_cli_safety");
+  const fs::path out = tmp / "key";
+  PtyRun run({"run", "--backend", "arcos", "--connect", "127.0.0.1:" + std::to_string(served.port),
+              "--controller", "pi", "--trajectory", "line", "--set", "trajectory.size=1000",
+              "--duration", "100000", "--no-plots", "--out", out.string()});
+  ASSERT_TRUE(wait_until([&] { return served.robot.target().v > 0.05; }, 60s))
+      << run.screen() << served.all();
+  EXPECT_TRUE(wait_until([&] { return run.seen("any key stops the robot"); }, 30s)) << run.screen();
+  run.type("q");
+  EXPECT_EQ(run.wait(30s), 130) << "the key did not stop the run:\n" << run.screen();
+  EXPECT_TRUE(wait_until([&] { return served.logged("client sent CLOSE"); }, 5s)) << served.all();
+  EXPECT_EQ(served.robot.target().v, 0);
+  EXPECT_FALSE(served.robot.enabled());
+  EXPECT_TRUE(run.seen("the robot was stopped")) << run.screen();
+  EXPECT_NE(slurp(out / "metrics.json").find("\"interrupted\": true"), std::string::npos);
+  const termios after = run.terminal();
+  EXPECT_NE(after.c_lflag & ICANON, 0u) << "line editing not restored";
+  EXPECT_NE(after.c_lflag & ECHO, 0u) << "echo not restored";
+}
+
+// --rehearse runs the command against the simulated Pioneer served in the process first and
+// says what the real run would do. Asked on a terminal, "n" leaves the real robot untouched
+// (exit 5: no client ever connected to it); --yes goes ahead without asking; without a terminal
+// and without --yes it refuses before anything is connected.
+TEST(CliSafety, TheRehearsalAsksBeforeTheRealRobotIsConnected) {
+  ServedRamp served;
+  const TempDir tmp("tracklab_cli_safety");
+  const std::string connect = "127.0.0.1:" + std::to_string(served.port);
+  const std::vector<std::string> common{"run",   "--backend",    "arcos",     "--connect",
+                                        connect, "--controller", "pi",        "--trajectory",
+                                        "line",  "--duration",   "2",         "--max-v",
+                                        "0.25",  "--no-plots",   "--rehearse"};
+  {
+    std::vector<std::string> args = common;
+    args.insert(args.end(), {"--out", (tmp / "no").string()});
+    PtyRun run(args);
+    ASSERT_TRUE(wait_until([&] { return run.seen("Drive the real robot now? [y/N]"); }, 60s))
+        << run.screen();
+    EXPECT_TRUE(run.seen("rehearsal on the simulated Pioneer (lockstep): complete at t = 2.0 s"))
+        << run.screen();
+    EXPECT_TRUE(run.seen("peak |v| sent 0.250 m/s")) << run.screen();
+    EXPECT_TRUE(run.seen("fence -1,-1,1.6,1: smallest margin")) << run.screen();
+    run.type("n\n");
+    EXPECT_EQ(run.wait(30s), 5) << run.screen();
+    EXPECT_EQ(served.server.status(0).clients, 0u) << "the real robot was connected";
+  }
+  const auto refused = test::run_command(
+      TRACKLAB_EXE, "run --backend arcos --connect " + connect +
+                        " --controller pi --trajectory line --duration 2 --no-plots --rehearse "
+                        "--out " +
+                        (tmp / "refused").string() + " < /dev/null");
+  EXPECT_EQ(refused.rc, 1) << refused.output;
+  EXPECT_NE(refused.output.find("--rehearse: no terminal to confirm on; add --yes"),
+            std::string::npos)
+      << refused.output;
+  EXPECT_EQ(served.server.status(0).clients, 0u);
+  std::string yes_args;
+  for (std::size_t i = 1; i < common.size(); ++i) yes_args += " " + common[i];
+  const auto yes = test::run_command(
+      TRACKLAB_EXE, "run" + yes_args + " --yes --out " + (tmp / "yes").string() + " < /dev/null");
+  EXPECT_EQ(yes.rc, 0) << yes.output;
+  EXPECT_NE(yes.output.find("rehearsal on the simulated Pioneer"), std::string::npos) << yes.output;
+  EXPECT_EQ(served.server.status(0).clients, 1u);
+  EXPECT_TRUE(fs::exists(tmp / "yes/log.csv"));
+}
+
 // A controller error mid-run on the ARCOS backend: the robot is stopped by the client (CLOSE
 // after VEL 0), the command exits non-zero naming the plugin, the log is kept.
 TEST(CliSafety, ControllerErrorStopsTheRobotThroughTheProtocol) {
@@ -146,11 +301,11 @@ TEST(CliSafety, DryRunPrintsThePacketsAndOpensNothing) {
   EXPECT_LT(rvel, disable);
   EXPECT_LT(disable, close);
   EXPECT_NE(close, std::string::npos) << r.output;
-  // 0.3 s at T = 0.1: four periods, each a VEL and an RVEL, then the stop's VEL 0.
+  // activate()'s VEL 0; 0.3 s at T = 0.1: four periods, each a VEL and an RVEL; the stop's VEL 0.
   std::size_t vels = 0;
   for (std::size_t at = 0; (at = r.output.find("would send VEL ", at)) != std::string::npos; ++at)
     ++vels;
-  EXPECT_EQ(vels, 4u + 1u) << r.output;
+  EXPECT_EQ(vels, 1u + 4u + 1u) << r.output;
 }
 
 // serve --robots 3 --listen HOST:P serves robots 0, 1, 2 on P, P+1, P+2. P is a port the kernel
