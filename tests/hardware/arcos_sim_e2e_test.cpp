@@ -69,6 +69,33 @@ TEST(ArcosSimE2E, VelMovesTheSimulatedRobotAtTheCommandedSpeed) {
   EXPECT_NEAR(other.read().odom.x, 0, 1e-9);
 }
 
+// The served firmware holds the robot to SETV as ARCOS does: a client that writes SETV 200 at
+// activate and then asks for 0.5 m/s gets 0.2 m/s (after the 0.3 m/s^2 ramp, 0.67 s, the PID
+// within a few mm/s of it). Its stop writes CONFIG's 1000 mm/s back: the next client is offered
+// the robot's own TransVelMax and reaches 0.5 m/s.
+TEST(ArcosSimE2E, TheServedFirmwareHonoursSetvAndTheNextClientFindsItsOwnLimit) {
+  Served s(4.0);
+  {
+    ArcosOptions o = at(s.port0);
+    o.firmware.v_max = 0.2;
+    ArcosBackend b(o);
+    b.activate();
+    for (int k = 0; k < 30; ++k) {
+      b.write({0.5, 0});
+      b.advance(0.1);
+    }
+    EXPECT_NEAR(b.read().twist.v, 0.2, 0.01);
+  }
+  ArcosBackend next(at(s.port0));
+  EXPECT_EQ(next.config().trans_vel_max, 1000);
+  next.activate();
+  for (int k = 0; k < 40; ++k) {
+    next.write({0.5, 0});
+    next.advance(0.1);
+  }
+  EXPECT_NEAR(next.read().twist.v, 0.5, 0.01);
+}
+
 TEST(ArcosSimE2E, PulsesKeepTheWatchdogFedWhileTheControllerIsIdle) {
   Served s(4.0);
   ArcosBackend b(at(s.port0));
