@@ -201,7 +201,12 @@ int run_command(const RunArgs& args) {
   const std::string stopped = outcome.stop_error.empty()
                                   ? std::string("the robot was stopped")
                                   : "the robot may still be moving: " + outcome.stop_error;
-  if (m.longest_clamped > 1.0)
+  // Only caps the user set are warned about: a controller at the robot's own top speed was
+  // always clamped there, by the backend.
+  const CommandLimits& asked = run.scenario.limits;
+  const bool capped = std::isfinite(asked.v_max) || std::isfinite(asked.w_max) ||
+                      std::isfinite(asked.accel) || std::isfinite(asked.alpha);
+  if (capped && m.longest_clamped > 1.0)
     std::fprintf(stderr,
                  "tracklab: warning: controller '%s' was held at the caps for %.1f s in a row "
                  "(from t = %.1f s; %.1f s in all): what it asked for is not what the robot got\n",

@@ -44,7 +44,7 @@ struct LogRow {
   double x_true = none, y_true = none, theta_true = none, v_true = none, w_true = none;
   double contact = none;  // 1 if the robot touched an obstacle during the period before, else 0
   // The controller's own output, before the caps; none while a fenced run brakes (the
-  // controller is no longer asked) and in logs the controller did not write (serve's).
+  // controller is no longer asked). serve's log repeats the set-point the robot was given.
   double v_ctl = none, w_ctl = none;
 };
 

@@ -155,8 +155,8 @@ class BulletRobot : public arcos::ServedRobot {
     touched_ = false;
     row.x_ref = row.x;
     row.y_ref = row.y;
-    row.v_ref = row.v_cmd = last_cmd_.v;
-    row.w_ref = row.w_cmd = last_cmd_.w;
+    row.v_ref = row.v_cmd = row.v_ctl = last_cmd_.v;
+    row.w_ref = row.w_cmd = row.w_ctl = last_cmd_.w;
     log_->write(format_log_row(row));
     log_->write("\n");
   }

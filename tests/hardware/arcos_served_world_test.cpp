@@ -251,7 +251,7 @@ TEST(ServedWorld, OutWritesARunLogFromTheFirstConnection) {
   while (std::getline(in, line)) ++rows, last = line;
   EXPECT_EQ(rows, 11);
   EXPECT_EQ(last.substr(0, 4), "1,0.");                      // t = 1 s, then x_ref (odometry)
-  EXPECT_EQ(std::count(last.begin(), last.end(), ','), 17);  // 18 columns, none empty at the end
+  EXPECT_EQ(std::count(last.begin(), last.end(), ','), 19);  // 20 columns, none empty at the end
   EXPECT_NE(last.back(), ',');
   EXPECT_THROW(session::make_served_world(profile(), 1, "firmware", wo), std::invalid_argument);
 }
@@ -362,9 +362,9 @@ TEST(ServedWorld, OutLogsOdometryInTheWorldFrameOfEachRobot) {
   }
   ASSERT_EQ(rows.size(), 21u);
   // Columns: t, x_ref, y_ref, x, y, theta, v, w, v_ref, w_ref, v_cmd, w_cmd, x_true, y_true,
-  // theta_true, v_true, w_true, contact.
+  // theta_true, v_true, w_true, contact, v_ctl, w_ctl.
   for (const auto& row : {rows.front(), rows.back()}) {
-    ASSERT_EQ(row.size(), 18u);
+    ASSERT_EQ(row.size(), 20u);
     EXPECT_NEAR(row[3], row[12], 0.005);  // odometry against truth: the SIP's mm and slip
     EXPECT_NEAR(row[4], row[13], 0.005);
     EXPECT_NEAR(std::remainder(row[5] - row[14], 2 * std::numbers::pi), 0, 0.01);
