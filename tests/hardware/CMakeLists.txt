@@ -10,7 +10,7 @@ tracklab_add_gtests(LIBS tracklab_session tracklab_serve TESTS arcos_sim_e2e_tes
 # The first run on a real robot: caps, fence, deadline and the motors last, through the wire
 # from the session layer to the RampRobot; the test plugins of tests/controllers drive it.
 tracklab_add_gtests(LIBS tracklab_session TESTS arcos_safety_test)
-add_dependencies(arcos_safety_test ctl_plugin_faulty ctl_plugin_sleepy)
+add_dependencies(arcos_safety_test tracklab_controllers ctl_plugin_faulty ctl_plugin_sleepy)
 # Issue 14: the position modes, sensors and commands around motion (RampRobot), and `serve`'s
 # Bullet world with obstacles, sonar and bumpers driven by the project's own ARCOS client.
 tracklab_add_gtests(LIBS tracklab_hardware TESTS arcos_motion_test)
