@@ -2,7 +2,8 @@
 #   core <- robot <- physics;  robot <- experiment;  core <- hardware;
 #   experiment + hardware (+ physics, render privately) <- session <- batch (sweeps, tuning, MPI);
 #   experiment + hardware (+ physics, render privately) <- serve (the served world);
-#   session, batch, serve <- cli (the `tracklab` command) and python/.
-foreach(layer core robot physics experiment hardware session batch serve cli)
+#   session (+ batch, serve, physics, render privately) <- calibrate (sim-to-real fits);
+#   session, batch, serve, calibrate <- cli (the `tracklab` command) and python/.
+foreach(layer core robot physics experiment hardware session batch serve calibrate cli)
   add_subdirectory(${layer})
 endforeach()

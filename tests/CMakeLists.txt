@@ -42,6 +42,6 @@ target_precompile_headers(tracklab_test_pch PRIVATE
   <gtest/gtest.h> <cmath> <filesystem> <fstream> <numbers> <sstream> <stdexcept> <string>
   <vector>)
 
-foreach(area core robot physics experiment controllers render hardware session batch cli)
+foreach(area core robot physics experiment controllers render hardware session batch calibrate cli)
   add_subdirectory(${area})
 endforeach()
