@@ -1,6 +1,7 @@
 # The `tracklab` command: option parsing and printing over the session layer, one file per
 # subcommand (cmd_<name>.cpp defining add_<name>_command, listed in TRACKLAB_COMMANDS).
-set(TRACKLAB_COMMANDS identify run compare sweep tune reproduce controllers plot serve robot)
+set(TRACKLAB_COMMANDS identify run compare sweep tune reproduce controllers plot serve robot
+                      excite)
 set(command_list "")
 set(cli_sources main.cpp options.cpp workers.cpp)
 foreach(name ${TRACKLAB_COMMANDS})
@@ -13,7 +14,7 @@ file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/command_list.inc CONTENT "${co
 
 add_executable(tracklab ${cli_sources})
 target_include_directories(tracklab PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
-target_link_libraries(tracklab PRIVATE tracklab_batch tracklab_serve CLI11::CLI11 Threads::Threads)
+target_link_libraries(tracklab PRIVATE tracklab_batch tracklab_serve tracklab_calibrate CLI11::CLI11 Threads::Threads)
 if(TARGET tracklab_mpi)  # MPI found: `mpirun tracklab sweep` spreads the runs over ranks
   target_link_libraries(tracklab PRIVATE tracklab_mpi)
 endif()

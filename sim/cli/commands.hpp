@@ -15,5 +15,6 @@ void add_controllers_command(CLI::App& app);  // cmd_controllers.cpp: list plugi
 void add_plot_command(CLI::App& app);         // cmd_plot.cpp: redraw a run's figures
 void add_serve_command(CLI::App& app);        // cmd_serve.cpp: the simulator as an ARCOS server
 void add_robot_command(CLI::App& app);        // cmd_robot.cpp: a robot from its URDF (init, check)
+void add_excite_command(CLI::App& app);       // cmd_excite.cpp: record an excitation plan
 
 }  // namespace tracklab::cli
