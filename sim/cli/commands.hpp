@@ -16,5 +16,7 @@ void add_plot_command(CLI::App& app);         // cmd_plot.cpp: redraw a run's fi
 void add_serve_command(CLI::App& app);        // cmd_serve.cpp: the simulator as an ARCOS server
 void add_robot_command(CLI::App& app);        // cmd_robot.cpp: a robot from its URDF (init, check)
 void add_excite_command(CLI::App& app);       // cmd_excite.cpp: record an excitation plan
+void add_calibrate_command(CLI::App& app);    // cmd_calibrate.cpp: fit the profile to logs
+void add_replay_command(CLI::App& app);       // cmd_replay.cpp: a log's commands on the sim
 
 }  // namespace tracklab::cli

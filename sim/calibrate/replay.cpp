@@ -1,0 +1,114 @@
+#include "sim/calibrate/replay.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <stdexcept>
+
+#include "sim/core/angle.hpp"
+#include "sim/experiment/scenario.hpp"
+#include "sim/hardware/arcos/served_robot.hpp"
+#include "sim/serve/served_world.hpp"
+#include "sim/session/backends.hpp"
+
+namespace tracklab::calibrate {
+
+const char* plant_name(Plant plant) {
+  return plant == Plant::firmware ? "firmware" : "bullet";
+}
+
+namespace {
+
+std::int64_t whole_steps(double period, double step, const char* plant) {
+  const double n = period / step;
+  if (std::llround(n) < 1 || std::abs(n - std::llround(n)) > 1e-6)
+    throw std::runtime_error(std::string("replay: the log's period (") + std::to_string(period) +
+                             " s) is not a whole number of the " + plant + " plant's steps (" +
+                             std::to_string(step) + " s)");
+  return std::llround(n);
+}
+
+}  // namespace
+
+std::vector<RobotReport> replay(const RobotProfile& profile, const CommandLog& log, Plant plant) {
+  std::vector<RobotReport> out;
+  out.reserve(log.rows.size());
+  if (plant == Plant::firmware) {
+    auto world = session::make_served_world(profile, 1, "firmware");
+    arcos::ServedRobot& robot = world->robot(0);
+    const std::int64_t n = whole_steps(log.period, world->step_period(), "firmware");
+    const arcos::RobotCaps caps = robot.caps();
+    for (const LogRow& row : log.rows) {
+      out.push_back(robot.report());
+      // The backend's clamp to the settable maxima, as SimBackend and ArcosBackend apply it.
+      robot.command({std::clamp(row.cmd.v, -caps.trans_vel_max, caps.trans_vel_max),
+                     std::clamp(row.cmd.w, -caps.rot_vel_max, caps.rot_vel_max)});
+      for (std::int64_t i = 0; i < n; ++i) world->advance();
+    }
+    return out;
+  }
+  const std::unique_ptr<Backend> b =
+      session::make_sim_backend(profile, Scenario::World{}.floor_friction);
+  whole_steps(log.period, b->step_period(), "bullet");
+  for (const LogRow& row : log.rows) {
+    out.push_back(b->read());
+    b->write(row.cmd);
+    b->advance(log.period);
+  }
+  b->stop();
+  return out;
+}
+
+void check_log_matches(const CommandLog& log, const RobotProfile& profile) {
+  const std::string yaml = log.file.filename() == "excite.csv"
+                               ? (log.file.parent_path() / "excite.yaml").string()
+                               : log.file.string();
+  const FirmwareParams& f = profile.firmware;
+  char buf[400];
+  if (std::abs(log.period - f.report_period) > 1e-6) {
+    std::snprintf(buf, sizeof buf,
+                  ": period: %g s, but the profile's robot reports every %g s "
+                  "(firmware.report_period of %s): a log of another robot",
+                  log.period, f.report_period, profile.file.string().c_str());
+    throw std::runtime_error(yaml + buf);
+  }
+  const auto ticks = log.robot.config.find("ticks_mm");
+  if (ticks != log.robot.config.end()) {
+    const double expected = std::floor(f.encoder_ticks_per_rev /
+                                       (2 * 3.14159265358979323846 * f.wheel_radius_left) / 1000);
+    if (std::abs(ticks->second - expected) > 1) {  // the wire rounds either way
+      std::snprintf(buf, sizeof buf,
+                    ": robot.config.ticks_mm: %g encoder ticks per mm, but the profile's wheels "
+                    "and encoders give %g (%s): a log of another robot type (%s %s)",
+                    ticks->second, expected, profile.file.string().c_str(), log.robot.type.c_str(),
+                    log.robot.subtype.c_str());
+      throw std::runtime_error(yaml + buf);
+    }
+  } else if (log.robot.backend.starts_with("sim:") || log.robot.backend.starts_with("model:")) {
+    const std::string robot = profile.urdf.stem().string();
+    if (log.robot.name != robot)
+      throw std::runtime_error(yaml + ": robot.name: '" + log.robot.name +
+                               "', but the profile is of '" + robot + "' (" +
+                               profile.file.string() + "): a log of another robot type");
+  }
+}
+
+Gap sim_to_real_gap(const CommandLog& log, const std::vector<RobotReport>& sim) {
+  if (sim.size() != log.rows.size())
+    throw std::invalid_argument("sim_to_real_gap: the simulation has another number of rows");
+  Gap g;
+  for (std::size_t k = 0; k < sim.size(); ++k) {
+    const RobotReport& r = log.rows[k].report;
+    const RobotReport& s = sim[k];
+    g.position += std::pow(s.odom.x - r.odom.x, 2) + std::pow(s.odom.y - r.odom.y, 2);
+    g.heading += std::pow(wrap_to_pi(s.odom.theta - r.odom.theta), 2);
+    g.v += std::pow(s.twist.v - r.twist.v, 2);
+    g.w += std::pow(s.twist.w - r.twist.w, 2);
+  }
+  const double n = static_cast<double>(std::max<std::size_t>(1, sim.size()));
+  return {std::sqrt(g.position / n), std::sqrt(g.heading / n), std::sqrt(g.v / n),
+          std::sqrt(g.w / n)};
+}
+
+}  // namespace tracklab::calibrate
