@@ -12,6 +12,11 @@ foreach(name ${cli_tests})
   target_compile_definitions(${name} PRIVATE TRACKLAB_EXE="$<TARGET_FILE:tracklab>")
 endforeach()
 
+# Recording, calibrating and replaying as a user does; reads the calibrated profile back.
+tracklab_add_gtests(LIBS tracklab_robot TESTS cli_calibrate_test)
+add_dependencies(cli_calibrate_test tracklab tracklab_controllers)
+target_compile_definitions(cli_calibrate_test PRIVATE TRACKLAB_EXE="$<TARGET_FILE:tracklab>")
+
 # Issue 12: robot init / check on the second robot, and the commands taking it by profile.
 tracklab_add_gtests(LIBS tracklab_robot TESTS cli_robot_test)
 add_dependencies(cli_robot_test tracklab tracklab_controllers)

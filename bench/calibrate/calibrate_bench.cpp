@@ -1,0 +1,105 @@
+// The calibration's cost: the shipped default plan (about 3 minutes) recorded once on a Pioneer
+// whose firmware and drive differ from the nominal profile (the direct simulation, which the
+// served robot in lockstep reproduces bit for bit), then (a) one Bullet replay of that log and
+// (b) the whole fit of the default parameters (firmware stage, Bullet stage, the Jacobian, the
+// before/after replays). Reports the fit's CPU time against the 2-minute goal and as a multiple
+// of one replay measured in the same run.
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "bench/support/ratio_reporter.hpp"
+#include "sim/calibrate/excite.hpp"
+#include "sim/calibrate/fit.hpp"
+#include "sim/calibrate/plan.hpp"
+#include "sim/calibrate/replay.hpp"
+#include "sim/experiment/scenario.hpp"
+#include "sim/session/backends.hpp"
+
+namespace {
+
+using namespace tracklab;
+
+const std::filesystem::path kProfile =
+    std::filesystem::path(TRACKLAB_SOURCE_DIR) / "robots/pioneer3dx/profile.yaml";
+
+const RobotProfile& nominal() {
+  static const RobotProfile p = load_profile(kProfile);
+  return p;
+}
+
+// The default plan recorded on the "real" robot: slower linear link, softer rotational
+// brakes, a weaker integral gain, a stronger motor.
+const calibrate::CommandLog& recorded() {
+  static const calibrate::CommandLog log = [] {
+    RobotProfile real = nominal();
+    set_profile_number(real, "firmware.trans_latency", 0.08);
+    set_profile_number(real, "firmware.rot_decel", 1.5);
+    set_profile_number(real, "firmware.trans_accel", 0.33);
+    set_profile_number(real, "firmware.ki", 30);
+    set_profile_number(real, "motor.torque_constant", 0.025);
+    const auto plan = calibrate::load_plan(std::filesystem::path(TRACKLAB_SOURCE_DIR) /
+                                           "worlds/excite/default.yaml");
+    auto backend = session::make_sim_backend(real, Scenario::World{}.floor_friction);
+    return calibrate::record(*backend, plan, calibrate::identify_backend(*backend, "pioneer3dx"));
+  }();
+  return log;
+}
+
+void replay_bullet(benchmark::State& state) {
+  const auto& log = recorded();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(calibrate::replay(nominal(), log, calibrate::Plant::bullet));
+}
+
+void replay_firmware(benchmark::State& state) {
+  const auto& log = recorded();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(calibrate::replay(nominal(), log, calibrate::Plant::firmware));
+}
+
+calibrate::FitResult last_fit;
+
+void calibrate_default(benchmark::State& state) {
+  const std::vector<calibrate::CommandLog> logs{recorded()};
+  calibrate::FitOptions o;
+  o.params = calibrate::parse_params("default");
+  for (auto _ : state) last_fit = calibrate::fit(nominal(), logs, {}, o);
+  state.counters["replays_firmware"] = last_fit.evaluations_firmware;
+  state.counters["replays_bullet"] = last_fit.evaluations_bullet;
+}
+
+BENCHMARK(replay_bullet)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(replay_firmware)->Unit(benchmark::kMillisecond)->Iterations(20);
+BENCHMARK(calibrate_default)->Unit(benchmark::kSecond)->Iterations(1);
+
+void summary(const tracklab::bench::Timings& timings) {
+  tracklab::bench::Timings s;
+  for (const auto& [name, sec] : timings) s[name.substr(0, name.find('/'))] = sec;
+  std::printf("\n  log: %zu reports (%.0f s)\n", recorded().rows.size(),
+              static_cast<double>(recorded().rows.size()) * recorded().period);
+  if (s.count("replay_bullet") && s.count("replay_firmware"))
+    std::printf("  one replay: bullet %.2f s, firmware %.3f s (%.0fx cheaper)\n",
+                s.at("replay_bullet"), s.at("replay_firmware"),
+                s.at("replay_bullet") / s.at("replay_firmware"));
+  if (s.count("calibrate_default") && s.count("replay_bullet")) {
+    std::printf(
+        "  calibrate, %zu parameters: %.1f s CPU (goal < 120 s on 2 cores) = %.0f Bullet "
+        "replays' worth (%d firmware + %d Bullet replays run)\n",
+        last_fit.params.size(), s.at("calibrate_default"),
+        s.at("calibrate_default") / s.at("replay_bullet"), last_fit.evaluations_firmware,
+        last_fit.evaluations_bullet);
+    for (const auto& p : last_fit.params)
+      std::printf("    %-24s nominal %-10.5g fitted %-10.5g SE %-9.2g %s\n", p.spec.key.c_str(),
+                  p.nominal, p.fitted, p.se,
+                  p.identifiable ? "" : ("unidentifiable: " + p.why).c_str());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return tracklab::bench::run_with_ratios(argc, argv, summary);
+}
