@@ -30,16 +30,25 @@ const RobotProfile& nominal() {
   return p;
 }
 
-// The default plan recorded on the "real" robot: slower linear link, softer rotational
+// The default plan recorded on the "real" robot: a slower linear link, softer rotational
 // brakes, a weaker integral gain, a stronger motor.
+// The "real" robot's numbers where they differ from the nominal profile.
+const std::vector<std::pair<std::string, double>> kTruth = {{"firmware.trans_latency", 0.08},
+                                                            {"firmware.rot_decel", 1.5},
+                                                            {"firmware.trans_accel", 0.33},
+                                                            {"firmware.ki", 30},
+                                                            {"motor.torque_constant", 0.025}};
+
+double truth_of(const std::string& key, double nominal) {
+  for (const auto& [k, v] : kTruth)
+    if (k == key) return v;
+  return nominal;
+}
+
 const calibrate::CommandLog& recorded() {
   static const calibrate::CommandLog log = [] {
     RobotProfile real = nominal();
-    set_profile_number(real, "firmware.trans_latency", 0.08);
-    set_profile_number(real, "firmware.rot_decel", 1.5);
-    set_profile_number(real, "firmware.trans_accel", 0.33);
-    set_profile_number(real, "firmware.ki", 30);
-    set_profile_number(real, "motor.torque_constant", 0.025);
+    for (const auto& [key, value] : kTruth) set_profile_number(real, key, value);
     const auto plan = calibrate::load_plan(std::filesystem::path(TRACKLAB_SOURCE_DIR) /
                                            "worlds/excite/default.yaml");
     auto backend = session::make_sim_backend(real, Scenario::World{}.floor_friction);
@@ -65,7 +74,11 @@ calibrate::FitResult last_fit;
 void calibrate_default(benchmark::State& state) {
   const std::vector<calibrate::CommandLog> logs{recorded()};
   calibrate::FitOptions o;
-  o.params = calibrate::parse_params("default");
+  // The default set and the wheel loop's gains and motor constant: ten parameters.
+  o.params = calibrate::parse_params(
+      "firmware.trans_latency,firmware.rot_latency,firmware.trans_accel,firmware.trans_decel,"
+      "firmware.rot_accel,firmware.rot_decel,motor.current_limit,firmware.kp,firmware.ki,"
+      "motor.torque_constant");
   for (auto _ : state) last_fit = calibrate::fit(nominal(), logs, {}, o);
   state.counters["replays_firmware"] = last_fit.evaluations_firmware;
   state.counters["replays_bullet"] = last_fit.evaluations_bullet;
@@ -92,9 +105,16 @@ void summary(const tracklab::bench::Timings& timings) {
         s.at("calibrate_default") / s.at("replay_bullet"), last_fit.evaluations_firmware,
         last_fit.evaluations_bullet);
     for (const auto& p : last_fit.params)
-      std::printf("    %-24s nominal %-10.5g fitted %-10.5g SE %-9.2g %s\n", p.spec.key.c_str(),
-                  p.nominal, p.fitted, p.se,
+      std::printf("    %-24s nominal %-10.5g truth %-10.5g fitted %-10.5g SE %-9.2g %s\n",
+                  p.spec.key.c_str(), p.nominal, truth_of(p.spec.key, p.nominal), p.fitted, p.se,
                   p.identifiable ? "" : ("unidentifiable: " + p.why).c_str());
+    for (const auto& l : last_fit.logs)
+      std::printf(
+          "  gap nominal -> calibrated: position %.1f -> %.1f mm, heading %.2f -> %.2f "
+          "deg, v %.1f -> %.1f mm/s, w %.2f -> %.2f deg/s\n",
+          l.before.position * 1e3, l.after.position * 1e3, l.before.heading * 57.2958,
+          l.after.heading * 57.2958, l.before.v * 1e3, l.after.v * 1e3, l.before.w * 57.2958,
+          l.after.w * 57.2958);
   }
 }
 

@@ -26,9 +26,12 @@ const std::vector<ParamSpec>& parameter_specs() {
       {"firmware.trans_decel", 0.05, 3, 0.3, 0.003, "m/s^2", true},
       {"firmware.rot_accel", 0.2, 15, 1.75, 0.02, "rad/s^2", true},
       {"firmware.rot_decel", 0.2, 15, 1.75, 0.02, "rad/s^2", true},
-      {"firmware.kp", 0.2, 40, 4, 0.04, "duty per m/s", true},
-      {"firmware.ki", 1, 400, 40, 0.4, "duty per m", true},
-      {"motor.torque_constant", 0.005, 0.1, 0.023, 0.0002, "N m/A", true},
+      // The wheel loop and the motor behind it: freed only on request. At the 10 Hz report they
+      // act on the traces by a few mm/s, and the firmware plant (no body) fits them to its own
+      // missing inertia; bench/calibrate shows them off their truth with the traces matched.
+      {"firmware.kp", 0.2, 40, 4, 0.04, "duty per m/s", false},
+      {"firmware.ki", 1, 400, 40, 0.4, "duty per m", false},
+      {"motor.torque_constant", 0.005, 0.1, 0.023, 0.0002, "N m/A", false},
       {"motor.current_limit", 0.5, 40, 4, 0.04, "A", true},
       {"firmware.kd", 0, 1, 0.01, 0.001, "duty per m/s^2", false},
       {"motor.resistance", 0.1, 5, 0.7, 0.007, "ohm", false},

@@ -7,9 +7,11 @@
 #include <fstream>
 #include <string>
 
+#include "sim/calibrate/excite.hpp"
 #include "sim/calibrate/log.hpp"
 #include "sim/calibrate/replay.hpp"
 #include "sim/core/format.hpp"
+#include "sim/robot/model_backend.hpp"
 #include "tests/support/expect_error.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/profile_copy.hpp"
@@ -198,6 +200,68 @@ TEST_F(CalibrateLog, ARunsLogIsReadByItsCommandColumns) {
   EXPECT_EQ(log.rows[2].report.twist.w, 0.01);
   std::ofstream(dir_ / "log.csv") << "t,x,y\n0,0,0\n";
   test::expect_error([&] { read_log(dir_); }, {"log.csv:1:", "no column 'theta'"});
+}
+
+// The model plant as the recorded robot: what record() leaves it in.
+struct ModelRobot {
+  RobotProfile profile = load_profile(test::kShippedProfile);
+  ModelBackend backend{profile, [] {
+                         ModelOptions o;
+                         o.accel_limits = o.report = true;
+                         return o;
+                       }()};
+};
+
+const char* kSteps =
+    "name: s\nperiod: 0.1\nsegments:\n  - {type: step, v: 0.2, hold: 1, rest: 0.5}\n";
+
+TEST(CalibrateRecord, OneRowPerCommandAndTheRobotStoppedAfterThePlan) {
+  ModelRobot m;
+  const ExcitePlan plan = parse_plan(kSteps, "s");
+  const CommandLog log = record(m.backend, plan, identify_backend(m.backend, "pioneer3dx"));
+  ASSERT_EQ(log.rows.size(), plan.commands.size());
+  for (std::size_t k = 0; k < log.rows.size(); ++k) {
+    EXPECT_EQ(log.rows[k].cmd.v, plan.commands[k].v);
+    EXPECT_NEAR(log.rows[k].t, 0.1 * static_cast<double>(k), 1e-9);
+    EXPECT_LE(log.rows[k].t_host, log.rows[k].t_send);
+    EXPECT_TRUE(log.rows[k].has_truth);
+  }
+  EXPECT_EQ(log.robot.name, "pioneer3dx");
+  // Stopped: the backend takes no command after the plan.
+  EXPECT_THROW(m.backend.write({0.1, 0}), std::runtime_error);
+}
+
+TEST(CalibrateRecord, EveryCommandPassesTheGate) {
+  ModelRobot m;
+  RecordOptions o;
+  o.gate = [](const Twist2& c, const RobotReport&) { return Twist2{std::min(c.v, 0.1), c.w}; };
+  const CommandLog log = record(m.backend, parse_plan(kSteps, "s"), {}, o);
+  double top = 0;
+  for (const LogRow& r : log.rows) top = std::max(top, r.cmd.v);
+  EXPECT_EQ(top, 0.1);
+}
+
+TEST(CalibrateRecord, AStopRequestStopsTheRobotAndRecordsNothing) {
+  ModelRobot m;
+  std::stop_source stop;
+  RecordOptions o;
+  o.stop = stop.get_token();
+  o.progress = [&](std::size_t row, std::size_t) {
+    if (row == 5) stop.request_stop();
+  };
+  test::expect_error([&] { record(m.backend, parse_plan(kSteps, "s"), {}, o); },
+                     {"excite: stopped after 5 of 30 periods"});
+  EXPECT_THROW(m.backend.write({0.1, 0}), std::runtime_error);
+  // A backend that fails mid-plan is stopped as well before the error goes on.
+  ModelRobot failing;
+  RecordOptions bad;
+  bad.gate = [](const Twist2& c, const RobotReport& r) {
+    if (r.t > 0.75) throw std::runtime_error("link lost");
+    return c;
+  };
+  test::expect_error([&] { record(failing.backend, parse_plan(kSteps, "s"), {}, bad); },
+                     {"link lost"});
+  EXPECT_THROW(failing.backend.write({0.1, 0}), std::runtime_error);
 }
 
 }  // namespace
