@@ -397,10 +397,18 @@ FitResult fit(const RobotProfile& nominal, const std::vector<CommandLog>& logs,
     if (o.bullet_stage) {
       const auto t0 = clock_type::now();
       problem.reset_evaluations();
-      const bool from_firmware = o.firmware_stage && round == 0;
-      x = problem.scan_latencies(free, x, Plant::bullet, tick, from_firmware ? 1 : 0, 0);
+      // From a fitted start (the firmware stage's, or an earlier round's) the latencies move by
+      // a tick at most; from the nominal profile they are scanned as the firmware stage does,
+      // without the inner refits a Bullet replay makes too dear.
+      const bool started = o.firmware_stage || round > 0;
+      if (started) {
+        x = problem.scan_latencies(free, x, Plant::bullet, tick, 1, 0);
+      } else {
+        x = problem.scan_latencies(free, x, Plant::bullet, tick, 0, 0, 5);
+        x = problem.scan_latencies(free, x, Plant::bullet, tick, 3, 0);
+      }
       x = problem.minimise(free, x, smooth, Plant::bullet, o.bullet_evaluations,
-                           from_firmware ? 0.05 : 0.15);
+                           started ? 0.05 : 0.15);
       res.evaluations_bullet += problem.evaluations();
       res.seconds_bullet += seconds_since(t0);
       char buf[160];
@@ -410,13 +418,15 @@ FitResult fit(const RobotProfile& nominal, const std::vector<CommandLog>& logs,
     }
     current = problem.profile_at(free, x);
 
-    // Identifiability at the optimum: J of the whitened residuals, their variance from the fit.
+    // Identifiability at the optimum: J of the whitened residuals; their variance from the fit,
+    // but never below the whitening's own (a fit closer than the report's noise is no evidence
+    // that a parameter is known better than that noise allows).
     const auto t0 = clock_type::now();
     const Eigen::VectorXd r = problem.stacked(current, last);
     const Eigen::MatrixXd J = problem.jacobian(free, x, r, last);
     (last == Plant::bullet ? res.seconds_bullet : res.seconds_firmware) += seconds_since(t0);
     const auto m = static_cast<double>(r.size()), n = static_cast<double>(free.size());
-    const double s2 = r.squaredNorm() / std::max(1.0, m - n);
+    const double s2 = std::max(1.0, r.squaredNorm() / std::max(1.0, m - n));
     const Eigen::MatrixXd JtJ = J.transpose() * J;
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(JtJ);
     const Eigen::VectorXd ev = eig.eigenvalues();

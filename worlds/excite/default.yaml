@@ -30,3 +30,4 @@ segments:
   # UMBmark: the 0.7 m square both ways (wheel radius and track errors show as opposite drifts).
   - {name: square ccw, type: square, side: 0.7, v: 0.3, w: 0.6, direction: ccw}
   - {name: square cw, type: square, side: 0.7, v: 0.3, w: 0.6, direction: cw}
+  - {type: rest, duration: 2}                                   # settled before the stop
