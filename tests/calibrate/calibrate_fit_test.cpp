@@ -86,7 +86,7 @@ const ParamResult& result(const FitResult& r, const std::string& key) {
 
 // Fits the firmware keys of the nominal profile to a short log of the robot `changes` makes,
 // validates on a held-out log, and checks each parameter against the robot's true value: the
-// issue's tolerances (latencies within 10 ms, accelerations within 5 %), and the validation
+// stated tolerances (latencies within 10 ms, accelerations within 5 %), and the validation
 // gap at least 3x smaller than the nominal profile's.
 void expect_recovered(const std::vector<std::pair<std::string, std::string>>& changes) {
   test::ProfileCopy copy("tracklab_calib");
