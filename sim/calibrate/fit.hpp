@@ -43,7 +43,7 @@ struct FitOptions {
   bool firmware_stage = true;      // the fast first stage
   bool bullet_stage = true;        // the final stage on the Bullet robot
   int firmware_evaluations = 400;  // BOBYQA's budget per stage
-  int bullet_evaluations = 40;
+  int bullet_evaluations = 30;
   // Whitening: the residual one standard deviation stands for (the report's resolution and a
   // little slip), per channel.
   double sigma_wheel = 0.01, sigma_v = 0.01, sigma_w = 0.02;  // m/s, m/s, rad/s

@@ -22,7 +22,7 @@ namespace {
 
 struct CalibrateArgs {
   std::string profile, logs, validate, params, out, stages = "firmware,bullet";
-  int firmware_evaluations = 400, bullet_evaluations = 40;
+  int firmware_evaluations = 400, bullet_evaluations = 30;
 };
 
 void print_gap(const char* role, const calibrate::LogFit& l) {
