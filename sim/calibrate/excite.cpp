@@ -61,6 +61,7 @@ CommandLog record(Backend& backend, const ExcitePlan& plan, const RobotIdentity&
   const auto start = clock::now();
   auto since = [&] { return std::chrono::duration<double>(clock::now() - start).count(); };
   try {
+    backend.activate();  // the motors last: the caller has run every check
     for (std::size_t k = 0; k < plan.commands.size(); ++k) {
       if (options.stop.stop_requested())
         throw std::runtime_error("excite: stopped after " + std::to_string(k) + " of " +

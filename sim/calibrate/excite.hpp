@@ -25,9 +25,10 @@ struct RecordOptions {
 // CONFIG (in SI); under sim/model `robot` names the profile's robot.
 RobotIdentity identify_backend(const Backend& backend, const std::string& robot);
 
-// Drives `backend` through the plan at plan.period (a whole number of the backend's steps) and
-// returns the log; the backend is stopped on every path (after the last period, on a throw, on
-// options.stop) before this returns or throws. Throws std::runtime_error when stopped early.
+// Enables the motors (Backend::activate: the caller has run every check), drives `backend` through
+// the plan at plan.period (a whole number of the backend's steps) and returns the log; the backend
+// is stopped on every path (after the last period, on a throw, on options.stop) before this
+// returns or throws. Throws std::runtime_error when stopped early.
 CommandLog record(Backend& backend, const ExcitePlan& plan, const RobotIdentity& robot,
                   const RecordOptions& options = {});
 
