@@ -3,8 +3,11 @@
 #include <plplot.h>
 #include <yaml-cpp/yaml.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -67,15 +70,49 @@ int run_color(std::size_t i) {
 // PLplot keeps global state (the current stream): one figure at a time, process-wide.
 std::mutex plplot_mutex;
 
-// Opens a PLplot stream on file with the given device, draws, closes it.
+// The largest magnitude a log may hold to be drawn (m, m/s, rad, s).
+constexpr double kMaxPlotted = 1e12;
+
+// Whether a figure PLplot wrote is whole: PLplot does not report a failed write (a full disk
+// leaves a 0-byte or truncated file), so the file's own end is checked: a PNG's IEND chunk, an
+// SVG's closing tag.
+bool whole_figure(const std::filesystem::path& file, const std::filesystem::path& name) {
+  std::ifstream in(file, std::ios::binary);
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (!in || size <= 0) return false;
+  const std::streamoff n = std::min<std::streamoff>(size, 256);
+  std::string tail(static_cast<std::size_t>(n), '\0');
+  in.seekg(size - n);
+  in.read(tail.data(), n);
+  if (!in) return false;
+  const std::string ext = name.extension().string();
+  if (ext == ".png") return tail.ends_with(std::string("IEND\xae\x42\x60\x82", 8));
+  if (ext == ".svg") return tail.find("</svg>") != std::string::npos;
+  return true;
+}
+
+// Opens a PLplot stream on a temporary beside `file` with the given device, draws, closes it,
+// and renames it into place once it is whole; throws naming `file` otherwise (nothing is left).
 template <class Draw>
 void figure(const std::filesystem::path& file, const char* device, const PlotOptions& o, int panels,
             Draw draw) {
   check_writable(file);  // PLplot would exit() the process on an unwritable file
+  static std::atomic<unsigned long> counter{0};
+  std::filesystem::path tmp = file;
+  tmp += "." + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".tmp";
+  struct Remove {
+    const std::filesystem::path& path;
+    bool armed = true;
+    ~Remove() {
+      std::error_code ec;
+      if (armed) std::filesystem::remove(path, ec);
+    }
+  } remove{tmp};
   PLINT stream = 0;
   plmkstrm(&stream);
   plsdev(device);
-  plsfnam(file.c_str());
+  plsfnam(tmp.c_str());
   plspage(0, 0, o.width, o.height, 0, 0);
   for (std::size_t i = 0; i < kPalette.size(); ++i) {
     plscol0(PLINT(i), kPalette[i][0], kPalette[i][1], kPalette[i][2]);
@@ -86,6 +123,13 @@ void figure(const std::filesystem::path& file, const char* device, const PlotOpt
   plschr(0, 0.9);
   draw();
   plend1();
+  if (!whole_figure(tmp, file))
+    throw std::runtime_error(file.string() +
+                             ": the figure could not be written whole (a full disk?)");
+  std::error_code ec;
+  std::filesystem::rename(tmp, file, ec);
+  if (ec) throw std::runtime_error(file.string() + ": cannot rename into place: " + ec.message());
+  remove.armed = false;
 }
 
 void range(const std::vector<Series>& series, const std::vector<double>* extra, double& lo,
@@ -298,6 +342,11 @@ RunLog read_log_csv(const std::filesystem::path& file) {
         throw std::runtime_error(where + std::to_string(number) + ": column '" + name + "': '" +
                                  cell + "' is not a number");
       }
+      // An axis must span its values in doubles with room for a margin: 1e308 overflowed the
+      // range to infinity and PLplot drew a blank figure. No robot goes 1e12 m or m/s.
+      if (std::abs(v) > kMaxPlotted)
+        throw std::runtime_error(where + std::to_string(number) + ": column '" + name +
+                                 "': " + cell + " is beyond +-1e12, which no figure can show");
       return v;
     };
     for (const auto& [name, values] : required) values->push_back(value(name, false));
@@ -316,8 +365,9 @@ std::string run_label(const std::filesystem::path& dir) {
   std::error_code ec;
   if (std::filesystem::exists(yaml, ec)) {
     try {
-      const YAML::Node root = YAML::LoadFile(yaml.string());
-      check_unique_keys(root, yaml.string());
+      const std::optional<std::string> text = read_yaml_file(yaml);
+      if (!text) throw std::runtime_error(yaml.string() + ": cannot read");
+      const YAML::Node root = load_yaml(*text, yaml.string());
       if (root["controller"] && root["controller"]["name"]) {
         return root["controller"]["name"].as<std::string>();
       }

@@ -570,12 +570,11 @@ SweepSpec parse_sweep_spec(std::string_view yaml, const std::string& name,
                            const fs::path& base_dir) {
   YAML::Node root;
   try {
-    root = YAML::Load(std::string(yaml));
+    root = load_yaml(std::string(yaml), name);
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(name + ":" + std::to_string(e.mark.line + 1) +
                              ": YAML syntax error: " + e.msg);
   }
-  check_unique_keys(root, name);
   try {
     Reader reader{name, base_dir, {}};
     SweepSpec spec = reader.read(root);
@@ -588,13 +587,9 @@ SweepSpec parse_sweep_spec(std::string_view yaml, const std::string& name,
 }
 
 SweepSpec load_sweep_spec(const fs::path& file) {
-  std::error_code ec;
-  std::ifstream in(file, std::ios::binary);
-  if (!in || fs::is_directory(file, ec))
-    throw std::runtime_error(file.string() + ": cannot open sweep spec");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw std::runtime_error(file.string() + ": cannot read sweep spec");
-  return parse_sweep_spec(text, file.string(),
+  const std::optional<std::string> text = read_yaml_file(file);
+  if (!text) throw std::runtime_error(file.string() + ": cannot open sweep spec");
+  return parse_sweep_spec(*text, file.string(),
                           file.parent_path().empty() ? "." : file.parent_path());
 }
 

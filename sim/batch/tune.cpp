@@ -17,6 +17,7 @@
 #include "sim/batch/runs_table.hpp"
 #include "sim/core/atomic_file.hpp"
 #include "sim/core/format.hpp"
+#include "sim/core/yaml_keys.hpp"
 #include "sim/experiment/controller_plugin.hpp"
 #include "sim/experiment/scenario.hpp"
 #include "sim/session/run_session.hpp"
@@ -501,7 +502,7 @@ TuneResult tune(const TuneSpec& spec, const TuneOptions& options, PointRunner& r
       }
     }
     std::vector<std::pair<std::string, std::string>> keys;
-    flatten(YAML::Load(to_yaml(sc)), "", keys);
+    flatten(load_yaml(to_yaml(sc), "the resolved scenario"), "", keys);
     std::vector<std::string> as_set;
     for (const auto& [k, v] : keys) as_set.push_back(k + "=" + v);
     if (!(load_scenario("", as_set) == sc))

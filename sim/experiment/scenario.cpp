@@ -117,18 +117,17 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
 }
 
 std::vector<Entry> read_file(const fs::path& file) {
+  const std::optional<std::string> text = read_yaml_file(file);
+  if (!text) throw std::runtime_error(file.string() + ": cannot open scenario file");
   YAML::Node root;
   try {
-    root = YAML::LoadFile(file.string());
-  } catch (const YAML::BadFile&) {
-    throw std::runtime_error(file.string() + ": cannot open scenario file");
+    root = load_yaml(*text, file.string());
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(file.string() + ":" + std::to_string(e.mark.line + 1) +
                              ": YAML syntax error: " + e.msg);
   }
   std::vector<Entry> entries;
   if (root.IsNull()) return entries;  // an empty file: defaults only
-  check_unique_keys(root, file.string());
   if (!root.IsMap())
     throw std::runtime_error(file.string() + ":" + std::to_string(root.Mark().line + 1) +
                              ": expected a map of keys at the top level");
@@ -173,6 +172,18 @@ bool parse_bool(const Entry& e) {
 double parse_positive(const Entry& e) {
   double v = parse_number(e);
   if (!(v > 0)) fail(e, "expected a number > 0, got '" + e.value + "'");
+  return v;
+}
+
+// A number within the plausible range of its key: a value past it (a payload of 1e308 kg, a run
+// of 1e308 s) is a typo or a probe, refused before any robot moves rather than found when the
+// physics or the log gives out.
+double parse_within(const Entry& e, double lo, double hi, const char* unit, bool open_low = false) {
+  const double v = parse_number(e);
+  if (v < lo || v > hi || (open_low && v == lo))
+    fail(e, std::string("expected a number ") + (open_low ? "> " : ">= ") + format_number(lo) +
+                " and <= " + format_number(hi) + unit + " (a plausible value), got '" + e.value +
+                "'");
   return v;
 }
 
@@ -368,20 +379,19 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
       s.robot.profile = resolve_path(e.value, k, e.origin, e.from_set, ctx);
       profile_entry = &e;
     } else if (k == "robot.mass_scale") {
-      s.robot.mass_scale = parse_positive(e);
+      s.robot.mass_scale = parse_within(e, 0, 100, "", true);
     } else if (k == "robot.inertia_scale") {
-      s.robot.inertia_scale = parse_positive(e);
+      s.robot.inertia_scale = parse_within(e, 0, 100, "", true);
     } else if (k == "robot.wheel_radius_scale") {
-      s.robot.wheel_radius_scale = parse_positive(e);
+      s.robot.wheel_radius_scale = parse_within(e, 0, 100, "", true);
     } else if (k == "robot.payload.mass") {
-      s.robot.payload.mass = parse_number(e);
-      if (s.robot.payload.mass < 0) fail(e, "expected a mass >= 0 kg, got '" + e.value + "'");
+      s.robot.payload.mass = parse_within(e, 0, 1000, " kg");
     } else if (k == "robot.payload.x") {
-      s.robot.payload.x = parse_number(e);
+      s.robot.payload.x = parse_within(e, -10, 10, " m");
     } else if (k == "robot.payload.y") {
-      s.robot.payload.y = parse_number(e);
+      s.robot.payload.y = parse_within(e, -10, 10, " m");
     } else if (k == "robot.payload.z") {
-      s.robot.payload.z = parse_number(e);
+      s.robot.payload.z = parse_within(e, -10, 10, " m");
     } else if (std::any_of(kProfileSections.begin(), kProfileSections.end(),
                            [&](std::string_view p) { return k.starts_with(p); })) {
       s.robot.profile_overrides[k.substr(std::string_view("robot.").size())] = parse_number(e);
@@ -392,8 +402,7 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
            "robot." +
                k.substr(std::string_view("robot.profile.").size()) + ")");
     } else if (k == "world.floor_friction") {
-      s.world.floor_friction = parse_number(e);
-      if (s.world.floor_friction < 0) fail(e, "expected a number >= 0, got '" + e.value + "'");
+      s.world.floor_friction = parse_within(e, 0, 100, "");
     } else if (k == "world.map") {
       s.world.map = resolve_path(e.value, k, e.origin, e.from_set, ctx);
     } else if (k == "world.map_wall_height") {
@@ -428,9 +437,9 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
       else
         s.controller.name = e.value;
     } else if (k == "T") {
-      s.T = parse_positive(e);
+      s.T = parse_within(e, 0, 60, " s", true);
     } else if (k == "duration") {
-      s.duration = parse_positive(e);
+      s.duration = parse_within(e, 0, 1e6, " s", true);
       have_duration = true;
     } else if (k == "pose_source") {
       if (e.value == "odometry")
@@ -440,11 +449,11 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
       else
         fail(e, "expected odometry or truth, got '" + e.value + "'");
     } else if (k == "initial_offset.x") {
-      s.initial_offset.x = parse_number(e);
+      s.initial_offset.x = parse_within(e, -1e4, 1e4, " m");
     } else if (k == "initial_offset.y") {
-      s.initial_offset.y = parse_number(e);
+      s.initial_offset.y = parse_within(e, -1e4, 1e4, " m");
     } else if (k == "initial_offset.theta") {
-      s.initial_offset.theta = parse_number(e);
+      s.initial_offset.theta = parse_within(e, -100, 100, " rad");
     } else if (k == "backend") {
       if (e.value.empty()) fail(e, "expected a backend name such as sim");
       s.backend = e.value;
@@ -479,7 +488,7 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
         fail(e, "unknown parameter of trajectory '" + s.trajectory.name + "'" +
                     (expected.empty() ? " (it takes none)" : " (expected " + expected + ")"));
       }
-      s.trajectory.params[param] = parse_positive(e);
+      s.trajectory.params[param] = parse_within(e, 0, 1e4, " (m, m/s or s)", true);
     } else if (contains(kSections, k)) {
       fail(e, "expected a map of keys, got the value '" + e.value + "'");
     } else {

@@ -53,6 +53,11 @@ fs::path resolve_mesh_uri(const std::string& uri, const fs::path& urdf_dir,
     const std::string name = rest.substr(0, slash);
     const std::string inside = slash == std::string::npos ? "" : rest.substr(slash + 1);
     if (name.empty()) throw std::runtime_error("'" + uri + "': no package name");
+    // A path inside the package stays inside it: package://x/../../etc/passwd is not x's.
+    const fs::path within = fs::path(inside).lexically_normal();
+    if (within.is_absolute() || (!within.empty() && *within.begin() == ".."))
+      throw std::runtime_error("'" + uri + "': the path leaves the package folder of '" + name +
+                               "'");
     std::string looked;
     for (const fs::path& dir : search) {
       if (dir.filename() == name ||
@@ -78,7 +83,12 @@ fs::path resolve_mesh_uri(const std::string& uri, const fs::path& urdf_dir,
 
 std::vector<Eigen::Vector3d> load_mesh_vertices(const fs::path& file) {
   std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) throw std::runtime_error(file.string() + ": no such file");
+  const fs::file_status st = fs::status(file, ec);
+  if (!fs::exists(st)) throw std::runtime_error(file.string() + ": no such file");
+  // A FIFO would block the read and /dev/zero never end it.
+  if (!fs::is_regular_file(st))
+    throw std::runtime_error(file.string() + ": not a regular file (a FIFO, a device or a " +
+                             "folder), so not a mesh");
   if (!std::ifstream(file)) throw std::runtime_error(file.string() + ": cannot read the file");
   Assimp::Importer importer;
   const aiScene* scene =

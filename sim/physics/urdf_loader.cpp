@@ -140,6 +140,48 @@ void check_numbers(const std::string& xml, const std::filesystem::path& file) {
   }
 }
 
+// The deepest element nesting a URDF may have: robot > link > visual > geometry > mesh is 5, a
+// <gazebo> block a few more. TinyXML parses recursively, so 50 000 nested elements overflowed
+// the stack: the depth is counted here, in one pass, before any parser sees the text.
+constexpr int kMaxUrdfDepth = 100;
+
+void check_depth(const std::string& xml, const std::filesystem::path& file) {
+  int depth = 0;
+  for (std::size_t at = xml.find('<'); at != std::string::npos; at = xml.find('<', at + 1)) {
+    if (xml.compare(at, 4, "<!--") == 0) {
+      at = xml.find("-->", at + 4);
+    } else if (xml.compare(at, 9, "<![CDATA[") == 0) {
+      at = xml.find("]]>", at + 9);
+    } else if (xml.compare(at, 2, "</") == 0) {
+      --depth;
+      at = xml.find('>', at);
+    } else if (xml.compare(at, 2, "<?") == 0 || xml.compare(at, 2, "<!") == 0) {
+      at = xml.find('>', at);
+    } else {
+      // An element: attribute values may hold '>' only quoted, so scan to the unquoted '>'.
+      char quote = 0;
+      std::size_t end = at + 1;
+      for (; end < xml.size(); ++end) {
+        const char c = xml[end];
+        if (quote) {
+          if (c == quote) quote = 0;
+        } else if (c == '"' || c == '\'') {
+          quote = c;
+        } else if (c == '>') {
+          break;
+        }
+      }
+      if (end >= xml.size()) return;  // unterminated: the parser reports it
+      if (xml[end - 1] != '/' && ++depth > kMaxUrdfDepth)
+        fail(file, "elements nested more than " + std::to_string(kMaxUrdfDepth) + " deep (line " +
+                       std::to_string(1 + std::count(xml.begin(), xml.begin() + at, '\n')) +
+                       "): not a URDF");
+      at = end;
+    }
+    if (at == std::string::npos) return;
+  }
+}
+
 // Xacro (ROS's XML macro language) is not URDF: its ${...} and $(arg ...) reach urdfdom as text.
 // Refused with the first line that uses it and how to expand it. Comments are skipped and a bare
 // xmlns:xacro declaration is harmless: published plain URDFs often keep both from their xacro.
@@ -223,10 +265,9 @@ void resolve_mesh(Geometry& g, std::vector<Eigen::Vector3d>* points,
       *points = load_mesh_vertices(path);
       for (auto& p : *points) p = p.cwiseProduct(g.size);
     } else {
-      std::error_code ec;
-      if (!std::filesystem::is_regular_file(path, ec))
-        throw std::runtime_error(path.string() + ": no such file");
-      if (!std::ifstream(path)) throw std::runtime_error(path.string() + ": cannot read the file");
+      // A visual mesh is read as a mesh too, so that a file that is none (/etc/passwd) is refused
+      // when the URDF loads, not only when a run renders it.
+      load_mesh_vertices(path);
     }
   } catch (const std::runtime_error& e) {
     fail(file, where + " mesh '" + g.mesh + "': " + e.what());
@@ -276,6 +317,7 @@ UrdfModel load_urdf(const std::filesystem::path& file, const UrdfLoadOptions& op
 
 UrdfModel parse_urdf(const std::string& xml, const std::filesystem::path& file,
                      const UrdfLoadOptions& options) {
+  check_depth(xml, file);
   refuse_xacro(xml, file);
   check_numbers(xml, file);
   const auto search = package_search_path(options.package_path);

@@ -419,11 +419,11 @@ void set_profile_number(RobotProfile& p, const std::string& path, double value) 
 
 RobotProfile load_profile(const std::filesystem::path& file) {
   const std::string name = file.string();
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error(name + ": cannot open robot profile");
+  const std::optional<std::string> text = read_yaml_file(file);
+  if (!text) throw std::runtime_error(name + ": cannot open robot profile");
   YAML::Node root;
   try {
-    root = YAML::Load(in);
+    root = load_yaml(*text, name);
   } catch (const YAML::Exception& e) {
     std::ostringstream os;
     os << name;
@@ -432,7 +432,6 @@ RobotProfile load_profile(const std::filesystem::path& file) {
     throw std::runtime_error(os.str());
   }
   if (!root.IsDefined() || root.IsNull()) throw std::runtime_error(name + ": empty robot profile");
-  check_unique_keys(root, name);
 
   RobotProfile p;
   p.file = file;

@@ -36,15 +36,14 @@ void add(ParamsFile& out, const std::string& name, const YAML::Node& value, cons
 }  // namespace
 
 ParamsFile load_params_file(const std::filesystem::path& file) {
+  const std::optional<std::string> text = read_yaml_file(file);
+  if (!text) throw std::runtime_error(file.string() + ": cannot read the params file");
   YAML::Node root;
   try {
-    root = YAML::LoadFile(file.string());
-  } catch (const YAML::BadFile&) {
-    throw std::runtime_error(file.string() + ": cannot read the params file");
+    root = load_yaml(*text, file.string());
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(file.string() + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
-  check_unique_keys(root, file.string());
   if (!root.IsMap())
     throw std::runtime_error(file.string() +
                              ": expected a map of controller.<param>: value (a tuned.yaml)");

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "sim/core/format.hpp"
+#include "sim/core/yaml_keys.hpp"
 #include "sim/hardware/arcos/arcos_backend.hpp"
 #include "sim/session/run_session.hpp"
 #include "sim/session/version.hpp"
@@ -60,7 +61,9 @@ std::string provenance_yaml(const PreparedRun& run, const BackendOptions& backen
 std::vector<std::string> replay_warnings(const fs::path& config, const PreparedRun& run) {
   if (config.empty() || !run.controller || run.controller->sha256().empty()) return {};
   try {
-    const YAML::Node plugin = YAML::LoadFile(config.string())["provenance"]["plugin"];
+    const std::optional<std::string> text = read_yaml_file(config);
+    if (!text) return {};
+    const YAML::Node plugin = load_yaml(*text, config.string())["provenance"]["plugin"];
     if (!plugin || !plugin["sha256"]) return {};
     const std::string recorded = plugin["sha256"].as<std::string>();
     if (recorded == run.controller->sha256()) return {};

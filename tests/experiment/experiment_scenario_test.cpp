@@ -134,6 +134,24 @@ TEST_F(ScenarioTest, UnknownKeysNameTheirFullPath) {
   error_of({}, {"noequals"}, {"--set noequals", "KEY=VALUE"});
 }
 
+// Every number has a plausible range, checked when the scenario loads, before any robot moves:
+// 1e308 as a payload drove the robot before failing, as an offset ran the whole duration, as a
+// duration was accepted, as a trajectory size was blamed on the duration.
+TEST_F(ScenarioTest, NumbersOutsideTheirPlausibleRangeAreRefusedAtLoad) {
+  for (const char* key :
+       {"initial_offset.x", "initial_offset.y", "initial_offset.theta", "robot.payload.mass",
+        "robot.payload.z", "duration", "T", "trajectory.size", "trajectory.speed",
+        "world.floor_friction", "robot.mass_scale"}) {
+    const std::string set = std::string(key) + "=1e308";
+    error_of({}, {set}, {"--set " + set, key, "(a plausible value)", "'1e308'"});
+  }
+  error_of({}, {"robot.payload.mass=-1"}, {"robot.payload.mass", ">= 0 and <= 1000 kg"});
+  error_of({}, {"duration=0"}, {"duration", "expected a number > 0 and <= "});
+  // The ends of a range are plausible values.
+  EXPECT_NO_THROW(
+      load_scenario({}, {"robot.payload.mass=1000", "initial_offset.x=-1e4"}, options_));
+}
+
 TEST_F(ScenarioTest, WrongTypesNameKeyAndLine) {
   fs::path f = write("s.yaml", "# comment\ncontroller:\n  name: lacr\nT: fast\n");
   error_of(f, {}, {f.string() + ":4", "T", "expected a number", "'fast'"});

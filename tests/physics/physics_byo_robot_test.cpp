@@ -3,6 +3,7 @@
 // profile), package:// meshes, collision meshes as convex hulls, xacro refused, skid steer, and
 // wheels that cannot touch the floor refused.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <cmath>
@@ -108,6 +109,21 @@ TEST(ByoRobot, GazeboMuIsTheSmallerAndBadValuesAreNamed) {
              {"r.urdf", "<mu1>-1</mu1>", "expected a finite number >= 0"});
 }
 
+// Elements nested 50 000 deep overflowed TinyXML's recursive parser (a segfault in `run` and
+// `robot init`): the depth is refused first, with the line where it passes the limit.
+TEST(ByoRobot, DeeplyNestedElementsAreRefusedBeforeParsing) {
+  std::string xml = "<robot name=\"r\">\n<link name=\"a\"/>\n";
+  for (int i = 0; i < 50000; ++i) xml += "<g>";
+  for (int i = 0; i < 50000; ++i) xml += "</g>";
+  xml += "\n</robot>\n";
+  expect_has(error_of([&] { parse_urdf(xml, "deep.urdf"); }),
+             {"deep.urdf", "nested more than 100 deep", "line 3"});
+  // Self-closed elements, comments and quoted '>' do not count as nesting.
+  std::string flat = "<robot name=\"r\"><link name=\"a>b\"/>";
+  for (int i = 0; i < 200; ++i) flat += "<!-- <x> --><![CDATA[<y>]]>";
+  EXPECT_NO_THROW(parse_urdf(flat + "</robot>", "flat.urdf"));
+}
+
 TEST(ByoRobot, XacroIsRefusedWithHowToExpandIt) {
   const std::string xacro =
       "<?xml version=\"1.0\"?>\n<robot name=\"tb3\" xmlns:xacro=\"http://ros.org/wiki/xacro\">\n"
@@ -189,6 +205,32 @@ TEST(ByoRobot, UnreadableMeshIsNamed) {
                                  "</collision></link></robot>");
   expect_has(error_of([&] { load_urdf(dir / "r.urdf"); }),
              {"r.urdf", "link 'shell' collision mesh 'bad.stl'", "cannot load the mesh"});
+}
+
+// A visual mesh is a mesh too (it was accepted unless the run rendered); a FIFO or a device is
+// named as what it is (it was "no such file"); package:// stays inside its package.
+TEST(ByoRobot, VisualMeshesFifosAndEscapingPackagePathsAreRefused) {
+  const auto dir = scratch_dir();
+  auto visual = [&](const std::string& uri) {
+    const std::filesystem::path file = dir / "v.urdf";
+    write_file(file, std::string("<robot name=\"r\"><link name=\"shell\">") + kInertial1 +
+                         "<visual><geometry><mesh filename=\"" + uri +
+                         "\"/></geometry></visual></link></robot>");
+    UrdfLoadOptions o;
+    o.package_path = {dir / "ws"};
+    return error_of([&] { load_urdf(file, o); });
+  };
+  write_file(dir / "passwd", "root:x:0:0:root:/root:/bin/bash\n");
+  expect_has(visual((dir / "passwd").string()),
+             {"v.urdf", "link 'shell' visual mesh", "cannot load the mesh"});
+  ASSERT_EQ(::mkfifo((dir / "pipe.stl").c_str(), 0600), 0);
+  expect_has(visual((dir / "pipe.stl").string()), {"pipe.stl", "not a regular file"});
+  expect_has(visual("/dev/zero"), {"/dev/zero", "not a regular file"});
+  std::filesystem::create_directories(dir / "ws/src/mypkg");
+  write_file(dir / "ws/src/mypkg/package.xml", "<package><name>mypkg</name></package>");
+  write_file(dir / "ws/cube.stl", cube_stl(100));  // outside the package, beside it
+  expect_has(visual("package://mypkg/../cube.stl"),
+             {"package://mypkg/../cube.stl", "leaves the package folder of 'mypkg'"});
 }
 
 // A 1 kg block sliding from 1 m/s stops after v^2 / (2 mu g), mu = the link's coefficient x the

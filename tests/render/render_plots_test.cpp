@@ -136,6 +136,19 @@ TEST(Plots, CsvErrorsNameFileAndLine) {
   EXPECT_NE(error_of(d / "missing.csv").find("missing.csv"), std::string::npos);
 }
 
+// A value no axis can span (1e308 overflowed the range and PLplot drew a blank figure, with exit
+// 0) is refused naming the line and the column; 1e12 is the largest drawn.
+TEST(Plots, ValuesBeyondWhatAFigureCanShowAreRefused) {
+  const fs::path d = dir("huge");
+  std::ofstream(d / "huge.csv") << kHeader << "0,0,0,0,0,0,0,0,0,0,0,0,,,,,\n"
+                                << "0.1,0,0,1e308,0,0,0,0,0,0,0,0,,,,,\n";
+  std::ofstream(d / "edge.csv") << kHeader << "0,0,0,0,0,0,0,0,0,0,0,0,,,,,\n"
+                                << "0.1,0,0,1e12,0,0,0,0,0,0,0,-1e12,,,,,\n";
+  const std::string m = error_of(d / "huge.csv");
+  EXPECT_NE(m.find("huge.csv:3: column 'x': 1e308 is beyond +-1e12"), std::string::npos) << m;
+  EXPECT_EQ(error_of(d / "edge.csv"), "");
+}
+
 TEST(Plots, RunLabelComesFromRunYamlOrTheFolder) {
   const fs::path a = dir("lacr-run");
   std::ofstream(a / "run.yaml") << "T: 0.1\ncontroller:\n  name: pi\n  kp_v: 1.0\n";
