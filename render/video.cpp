@@ -8,9 +8,15 @@ extern "C" {
 #include <libswscale/swscale.h>
 }
 
+#include <unistd.h>
+
 #include <atomic>
+#include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <condition_variable>
+#include <cstdio>
+#include <cstring>
 #include <deque>
 #include <exception>
 #include <mutex>
@@ -85,6 +91,12 @@ void validate(const VideoOptions& o) {
     throw std::invalid_argument(where + "crf " + std::to_string(o.crf) + " is not within 0..51");
   }
   if (o.file.empty()) throw std::invalid_argument("video: no output file given");
+  // The bytes are MP4 whatever the name says: a .avi, or a run's own log.csv or xy.png (which
+  // the run would then overwrite), is refused rather than written wrong.
+  std::string ext = o.file.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".mp4")
+    throw std::invalid_argument(where + "the video is written as MP4 (H.264): give a FILE.mp4");
 }
 
 struct VideoWriter::Impl {
@@ -97,6 +109,10 @@ struct VideoWriter::Impl {
   SwsContext* sws = nullptr;
   std::int64_t next_pts = 0;
   bool header_written = false, finished = false;
+  // Written here, renamed to opt.file once the trailer is: a video cut short (a full disk, a
+  // crash) never lies under the final name unplayable.
+  std::string tmp;
+  bool renamed = false;
 
   [[noreturn]] void fail(const std::string& what, int code) const {
     throw std::runtime_error("video '" + opt.file.string() + "': " + what +
@@ -112,6 +128,7 @@ struct VideoWriter::Impl {
       if (fmt->pb) avio_closep(&fmt->pb);
       avformat_free_context(fmt), fmt = nullptr;
     }
+    if (!tmp.empty() && !renamed) ::unlink(tmp.c_str());
   }
 
   void drain() {
@@ -134,7 +151,11 @@ VideoWriter::VideoWriter(const VideoOptions& options) : impl_(std::make_unique<I
   try {
     const AVCodec* enc = avcodec_find_encoder_by_name("libx264");
     if (!enc) m.fail("this FFmpeg has no libx264 encoder", 0);
-    int r = avformat_alloc_output_context2(&m.fmt, nullptr, "mp4", options.file.c_str());
+    // The muxer knows the file by the temporary's name: +faststart reopens it by name.
+    static std::atomic<unsigned long> counter{0};
+    m.tmp = options.file.string() + "." + std::to_string(::getpid()) + "-" +
+            std::to_string(counter++) + ".tmp";
+    int r = avformat_alloc_output_context2(&m.fmt, nullptr, "mp4", m.tmp.c_str());
     if (r < 0 || !m.fmt) m.fail("cannot create an MP4 muxer", r);
     m.stream = avformat_new_stream(m.fmt, nullptr);
     m.codec = avcodec_alloc_context3(enc);
@@ -173,7 +194,7 @@ VideoWriter::VideoWriter(const VideoOptions& options) : impl_(std::make_unique<I
                        options.height, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr, nullptr);
     if (!m.sws) m.fail("cannot create the RGBA to yuv420p converter", 0);
 
-    if ((r = avio_open(&m.fmt->pb, options.file.c_str(), AVIO_FLAG_WRITE)) < 0) {
+    if ((r = avio_open(&m.fmt->pb, m.tmp.c_str(), AVIO_FLAG_WRITE)) < 0) {
       m.fail("cannot open for writing", r);
     }
     AVDictionary* mux_opts = nullptr;
@@ -225,6 +246,9 @@ void VideoWriter::finish() {
   m.drain();
   if (const int r = av_write_trailer(m.fmt); r < 0) m.fail("cannot write the trailer", r);
   if (const int r = avio_closep(&m.fmt->pb); r < 0) m.fail("cannot close", r);
+  if (std::rename(m.tmp.c_str(), m.opt.file.c_str()) != 0)
+    m.fail(std::string("cannot rename ") + m.tmp + " into place: " + std::strerror(errno), 0);
+  m.renamed = true;
 }
 
 std::int64_t VideoWriter::frames() const {

@@ -2,6 +2,7 @@
 
 #include <mpi.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -38,10 +39,12 @@ std::string recv_text(int source, int tag, MPI_Status* status_out = nullptr) {
   MPI_Status status;
   // Polled with a nap, not MPI_Probe: Open MPI's blocking calls spin, and a rank waiting for its
   // next point would take a core from the worker threads doing the runs.
+  auto nap = std::chrono::microseconds(100);
   for (int flag = 0;;) {
     check(MPI_Iprobe(source, tag, MPI_COMM_WORLD, &flag, &status), "MPI_Iprobe");
     if (flag) break;
-    std::this_thread::sleep_for(std::chrono::microseconds(500));
+    std::this_thread::sleep_for(nap);
+    nap = std::min(nap * 2, std::chrono::microseconds(5000));
   }
   int n = 0;
   MPI_Get_count(&status, MPI_CHAR, &n);
@@ -53,93 +56,33 @@ std::string recv_text(int source, int tag, MPI_Status* status_out = nullptr) {
   return text;
 }
 
+// A broadcast waited for with naps: a rank that has finished its share waits here for the next
+// job or its release, possibly for as long as rank 0's own runs take, and Open MPI's blocking
+// MPI_Bcast would spin a core all that time. The nap grows to 20 ms: a job starts at most that
+// late.
+void bcast_wait(void* data, int count, MPI_Datatype type) {
+  MPI_Request request;
+  check(MPI_Ibcast(data, count, type, 0, MPI_COMM_WORLD, &request), "MPI_Ibcast");
+  auto nap = std::chrono::microseconds(100);
+  for (int done = 0;;) {
+    check(MPI_Test(&request, &done, MPI_STATUS_IGNORE), "MPI_Test");
+    if (done) return;
+    std::this_thread::sleep_for(nap);
+    nap = std::min(nap * 2, std::chrono::microseconds(20000));
+  }
+}
+
 void bcast_text(std::string& text) {
   long long n = static_cast<long long>(text.size());
-  check(MPI_Bcast(&n, 1, MPI_LONG_LONG, 0, MPI_COMM_WORLD), "MPI_Bcast");
+  bcast_wait(&n, 1, MPI_LONG_LONG);
   text.resize(static_cast<std::size_t>(n));
-  if (n > 0)
-    check(MPI_Bcast(text.data(), static_cast<int>(n), MPI_CHAR, 0, MPI_COMM_WORLD), "MPI_Bcast");
-}
-
-// One line of text with "\" and newlines escaped, and back.
-std::string escape(const std::string& s) {
-  std::string out;
-  for (char c : s) out += c == '\\' ? "\\\\" : c == '\n' ? "\\n" : std::string(1, c);
-  return out;
-}
-std::string unescape(const std::string& s) {
-  std::string out;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s[i] == '\\' && i + 1 < s.size()) {
-      out += s[i + 1] == 'n' ? '\n' : s[i + 1];
-      ++i;
-    } else {
-      out += s[i];
-    }
-  }
-  return out;
-}
-
-std::string job_text(const SweepSpec& spec, const PointOptions& o) {
-  std::string t;
-  t += escape(o.models ? o.models->string() : "") + "\n";
-  t += std::string(o.models ? "1" : "0") + "\n";
-  t += escape(o.runs_dir.string()) + "\n";
-  t += escape(o.keep) + "\n";
-  t += format_number(o.diverged_position_error) + "\n";
-  return t + to_yaml(spec);
-}
-
-void parse_job(const std::string& text, SweepSpec& spec, PointOptions& o) {
-  std::istringstream in(text);
-  std::string models, has_models, runs_dir, keep, diverged;
-  std::getline(in, models);
-  std::getline(in, has_models);
-  std::getline(in, runs_dir);
-  std::getline(in, keep);
-  std::getline(in, diverged);
-  if (has_models == "1") o.models = unescape(models);
-  o.runs_dir = unescape(runs_dir);
-  o.keep = unescape(keep);
-  o.diverged_position_error = std::strtod(diverged.c_str(), nullptr);
-  std::ostringstream rest;
-  rest << in.rdbuf();
-  spec = parse_sweep_spec(rest.str(), "the sweep from rank 0");
-}
-
-// A point on the wire: its position in rank 0's list first, then every field.
-std::string point_text(std::size_t position, const SweepPoint& p) {
-  std::string t = std::to_string(position) + "\n" + std::to_string(p.index) + "\n" +
-                  escape(p.controller) + "\n" + std::to_string(p.grid_point) + "\n" +
-                  std::to_string(p.sample) + "\n" + std::to_string(p.seed) + "\n";
-  for (const auto& [k, v] : p.values) t += escape(k) + "\n" + escape(v) + "\n";
-  return t;
-}
-
-std::size_t parse_point(const std::string& text, SweepPoint& p) {
-  std::istringstream in(text);
-  std::string line;
-  auto next = [&] {
-    std::getline(in, line);
-    return line;
-  };
-  const std::size_t position = std::strtoull(next().c_str(), nullptr, 10);
-  p.index = std::strtoull(next().c_str(), nullptr, 10);
-  p.controller = unescape(next());
-  p.grid_point = std::strtoull(next().c_str(), nullptr, 10);
-  p.sample = std::strtoull(next().c_str(), nullptr, 10);
-  p.seed = std::strtoull(next().c_str(), nullptr, 10);
-  std::string key;
-  while (std::getline(in, key)) {
-    std::getline(in, line);
-    p.values.emplace_back(unescape(key), unescape(line));
-  }
-  return position;
+  if (n > 0) bcast_wait(text.data(), static_cast<int>(n), MPI_CHAR);
 }
 
 class Rank0Runner final : public PointRunner {
  public:
-  Rank0Runner(int size, unsigned jobs) : size_(size), jobs_(jobs) {}
+  Rank0Runner(int size, unsigned jobs, std::vector<std::string> worker)
+      : size_(size), jobs_(jobs), worker_(std::move(worker)) {}
   ~Rank0Runner() override {
     std::string release;  // empty job: serve() returns
     try {
@@ -148,9 +91,11 @@ class Rank0Runner final : public PointRunner {
     }
   }
 
-  void run(const SweepSpec& spec, const std::vector<SweepPoint>& points,
-           const PointOptions& options, const std::function<void(const SweepRow&)>& done) override {
-    std::string job = job_text(spec, options);
+  void run(const SweepSpec& spec, const std::vector<SweepPoint>& points, const PointOptions& given,
+           const std::function<void(const SweepRow&)>& done) override {
+    PointOptions options = given;
+    if (options.worker.empty()) options.worker = worker_;
+    std::string job = job_to_text(spec, options);
     bcast_text(job);
 
     // The pool both this rank's threads and the other ranks draw from.
@@ -193,6 +138,7 @@ class Rank0Runner final : public PointRunner {
       }
     };
     int active = size_ - 1;
+    auto nap = std::chrono::microseconds(100);  // grows while nothing arrives, as in recv_text
     for (;;) {
       std::deque<SweepRow> batch;
       bool running = false;
@@ -211,15 +157,17 @@ class Rank0Runner final : public PointRunner {
       MPI_Status status;
       check(MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &status), "MPI_Iprobe");
       if (!flag) {
-        std::this_thread::sleep_for(std::chrono::microseconds(500));
+        std::this_thread::sleep_for(nap);
+        nap = std::min(nap * 2, std::chrono::microseconds(5000));
         continue;
       }
+      nap = std::chrono::microseconds(100);
       const std::string text = recv_text(status.MPI_SOURCE, status.MPI_TAG);
       if (status.MPI_TAG == kRequest) {
         const std::ptrdiff_t i = take();
         send_text(
             i < 0 ? std::string()
-                  : point_text(static_cast<std::size_t>(i), points[static_cast<std::size_t>(i)]),
+                  : point_to_text(static_cast<std::size_t>(i), points[static_cast<std::size_t>(i)]),
             status.MPI_SOURCE, kAssign);
       } else if (status.MPI_TAG == kRow) {
         const auto newline = text.find('\n');
@@ -239,6 +187,7 @@ class Rank0Runner final : public PointRunner {
  private:
   int size_;
   unsigned jobs_;
+  std::vector<std::string> worker_;
   bool aborted_ = false;  // done() threw: hand out nothing more (guarded by the pool's mutex)
 };
 
@@ -255,8 +204,9 @@ Session::~Session() {
   MPI_Finalize();
 }
 
-std::unique_ptr<PointRunner> make_rank0_runner(const Session& session, unsigned jobs) {
-  return std::make_unique<Rank0Runner>(session.size(), jobs);
+std::unique_ptr<PointRunner> make_rank0_runner(const Session& session, unsigned jobs,
+                                               std::vector<std::string> worker) {
+  return std::make_unique<Rank0Runner>(session.size(), jobs, std::move(worker));
 }
 
 void serve(const Session&, unsigned jobs, std::stop_token stop) {
@@ -267,7 +217,7 @@ void serve(const Session&, unsigned jobs, std::stop_token stop) {
     if (job.empty()) return;
     SweepSpec spec;
     PointOptions options;
-    parse_job(job, spec, options);
+    job_from_text(job, spec, options);
     options.stop = stop;
 
     struct Finished {
@@ -309,7 +259,7 @@ void serve(const Session&, unsigned jobs, std::stop_token stop) {
           break;
         }
         std::pair<std::size_t, SweepPoint> item;
-        item.first = parse_point(answer, item.second);
+        item.first = point_from_text(answer, item.second);
         ++in_flight;
         const std::lock_guard lock(mutex);
         assigned.push_back(std::move(item));

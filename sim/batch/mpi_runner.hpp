@@ -28,7 +28,9 @@ class Session {
 
 // Rank 0's runner: each run() hands its points to every rank and to `jobs` threads of its own
 // (0: one per core). Its destruction releases the other ranks from serve().
-std::unique_ptr<PointRunner> make_rank0_runner(const Session& session, unsigned jobs);
+// With `worker`, every rank runs its points in worker processes (PointOptions::worker).
+std::unique_ptr<PointRunner> make_rank0_runner(const Session& session, unsigned jobs,
+                                               std::vector<std::string> worker = {});
 
 // Ranks > 0: runs the points rank 0 hands out, on `jobs` threads, for every run() of its
 // runner, until that runner is destroyed. A stop ends the local runs and asks for no more.

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "render/plots.hpp"
+#include "sim/batch/point_process.hpp"
 #include "sim/batch/runs_table.hpp"
 #include "sim/core/atomic_file.hpp"
 #include "sim/core/format.hpp"
@@ -117,10 +118,26 @@ std::vector<std::string> header_of(const SweepSpec& spec) {
   h.push_back("status");
   h.push_back("error");
   for (const std::string& m : metric_columns()) h.push_back(m);
+  h.push_back("fingerprint");
   return h;
 }
 
-std::vector<std::string> fields_of(const SweepRow& row) {
+// What a row was run from, so that a resume never mixes experiments: the first 16 hex digits of
+// the SHA-256 of the resolved scenario (every key, the controller's parameters resolved), the
+// plugin binary's SHA-256 and the point's seed.
+// What is hashed, but the seed: one per distinct scenario of the sweep.
+std::string fingerprint_text(const Scenario& s, const Controller& plugin,
+                             const std::vector<double>& params) {
+  std::string text = to_yaml(s) + "\nparameters:";
+  for (double v : params) text += " " + format_number(v);
+  return text + "\nplugin: " + plugin.sha256() + "\n";
+}
+
+std::string fingerprint(const std::string& text, std::uint64_t seed) {
+  return sha256_hex(text + "seed: " + std::to_string(seed) + "\n").substr(0, 16);
+}
+
+std::vector<std::string> fields_of(const SweepRow& row, const std::string& fingerprint) {
   std::vector<std::string> f{std::to_string(row.point.index), std::to_string(row.point.seed),
                              row.point.controller};
   for (const auto& [_, v] : row.point.values) f.push_back(v);
@@ -130,6 +147,7 @@ std::vector<std::string> fields_of(const SweepRow& row) {
     const auto it = row.metrics.find(m);
     f.push_back(it == row.metrics.end() ? std::string() : cell(it->second));
   }
+  f.push_back(fingerprint);
   return f;
 }
 
@@ -152,7 +170,7 @@ std::vector<SweepRow> rows_of(const fs::path& file, const std::vector<SweepPoint
     row.point = points[index];
     row.status = f[3 + n_values];
     row.error = f[4 + n_values];
-    for (std::size_t c = first_metric; c < f.size(); ++c)
+    for (std::size_t c = first_metric; c + 1 < f.size(); ++c)  // the last: the fingerprint
       if (!f[c].empty())
         row.metrics[runs.header[c]] =
             parse_double(f[c], file.string() + ": run " + std::to_string(index));
@@ -163,12 +181,19 @@ std::vector<SweepRow> rows_of(const fs::path& file, const std::vector<SweepPoint
 
 // Refuses, before anything runs, what would fail every run or stop the sweep: a scenario that
 // does not load, a controller that is not there, a parameter unknown or out of its range.
-void check_points(const SweepSpec& spec, const std::vector<SweepPoint>& points) {
+// Returns each point's fingerprint, by index.
+std::map<std::size_t, std::string> check_points(const SweepSpec& spec,
+                                                const std::vector<SweepPoint>& points) {
   std::map<std::string, Controller> plugins;
-  std::set<std::vector<std::string>> seen;
+  std::map<std::vector<std::string>, std::string> seen;  // overrides -> fingerprint_text
+  std::map<std::size_t, std::string> fingerprints;
   for (const SweepPoint& p : points) {
     const std::vector<std::string> o = overrides(spec, p);
-    if (!seen.insert(o).second) continue;
+    auto known = seen.find(o);
+    if (known != seen.end()) {
+      fingerprints[p.index] = fingerprint(known->second, p.seed);
+      continue;
+    }
     try {
       const Scenario s = load_scenario(spec.config, o);
       if (s.backend != "sim")
@@ -176,10 +201,34 @@ void check_points(const SweepSpec& spec, const std::vector<SweepPoint>& points) 
       auto it = plugins.find(s.controller.name);
       if (it == plugins.end())
         it = plugins.emplace(s.controller.name, Controller::load(s.controller.name)).first;
-      it->second.resolve(s.controller.params);
+      const std::vector<double> params = it->second.resolve(s.controller.params);
+      fingerprints[p.index] =
+          fingerprint(seen[o] = fingerprint_text(s, it->second, params), p.seed);
     } catch (const std::exception& e) {
       throw std::invalid_argument(describe_point(p) + ": " + e.what());
     }
+  }
+  return fingerprints;
+}
+
+// Refuses, before anything runs, a runs file whose rows were not run from these points: an index
+// the sweep does not have, or a fingerprint other than its point's (the spec, the scenario file
+// or the plugin changed since, or a row came from another sweep).
+void check_resumed_rows(const fs::path& file, const std::map<std::size_t, std::string>& expected) {
+  const RunsFile runs = read_runs(file);
+  for (const auto& [index, line] : runs.rows) {
+    const auto it = expected.find(index);
+    if (it == expected.end())
+      throw std::invalid_argument("--resume: " + file.string() + ": run " + std::to_string(index) +
+                                  " is not a run of this sweep");
+    const std::vector<std::string> f = parse_csv_line(line);
+    const std::string had = f.empty() ? std::string() : f.back();
+    if (had != it->second)
+      throw std::invalid_argument(
+          "--resume: " + file.string() + ": run " + std::to_string(index) +
+          " was run from another point (fingerprint " + (had.empty() ? "(none)" : had) +
+          ", this sweep's is " + it->second +
+          "): the spec, the scenario or the plugin changed since; finish it into another --out");
   }
 }
 
@@ -295,15 +344,19 @@ std::string summary_csv(const std::vector<SweepSummary>& summary) {
 
 class ThreadRunner final : public PointRunner {
  public:
-  explicit ThreadRunner(unsigned jobs) : jobs_(jobs) {}
+  ThreadRunner(unsigned jobs, std::vector<std::string> worker)
+      : jobs_(jobs), worker_(std::move(worker)) {}
 
   void run(const SweepSpec& spec, const std::vector<SweepPoint>& points,
            const PointOptions& options, const std::function<void(const SweepRow&)>& done) override {
-    run_on_threads(jobs_, spec, points, options, done);
+    PointOptions o = options;
+    if (o.worker.empty()) o.worker = worker_;
+    run_on_threads(jobs_, spec, points, o, done);
   }
 
  private:
   unsigned jobs_;
+  std::vector<std::string> worker_;
 };
 
 }  // namespace
@@ -323,6 +376,7 @@ std::map<std::string, double> flatten_metrics(const Metrics& m) {
 }
 
 SweepRow run_point(const SweepSpec& spec, const SweepPoint& point, const PointOptions& options) {
+  if (!options.worker.empty()) return run_point_in_process(spec, point, options);
   SweepRow row;
   row.point = point;
   fs::path dir, running;
@@ -338,7 +392,7 @@ SweepRow run_point(const SweepSpec& spec, const SweepPoint& point, const PointOp
     std::vector<fs::path> dirs;
     if (!running.empty()) dirs.push_back(running);
     const RunOutcome outcome =
-        execute_runs({&run}, dirs, nullptr, RunControl{options.stop, {}}).front();
+        execute_runs({&run}, dirs, nullptr, RunControl{options.stop, {}, {}}).front();
     if (outcome.metrics.samples > 0) row.metrics = flatten_metrics(outcome.metrics);
     switch (outcome.status) {
       case RunStatus::complete: {
@@ -366,6 +420,9 @@ SweepRow run_point(const SweepSpec& spec, const SweepPoint& point, const PointOp
         row.error = "the run did not end";
         break;
     }
+  } catch (const IoError& e) {
+    row.status = kOutputLost;
+    row.error = e.what();
   } catch (const std::exception& e) {
     row.status = "failed";
     row.error = e.what();
@@ -440,8 +497,8 @@ void run_on_threads(unsigned jobs, const SweepSpec& spec, const std::vector<Swee
   }
 }
 
-std::unique_ptr<PointRunner> make_thread_runner(unsigned jobs) {
-  return std::make_unique<ThreadRunner>(jobs);
+std::unique_ptr<PointRunner> make_thread_runner(unsigned jobs, std::vector<std::string> worker) {
+  return std::make_unique<ThreadRunner>(jobs, std::move(worker));
 }
 
 SweepSpec resolve_spec(const SweepSpec& spec) {
@@ -499,7 +556,7 @@ SweepRow row_from_text(const std::string& text, const SweepPoint& point) {
 SweepResult run_sweep(const SweepSpec& input, const SweepOptions& options, PointRunner& runner) {
   const SweepSpec spec = resolve_spec(input);
   const std::vector<SweepPoint> points = expand(spec);
-  check_points(spec, points);
+  const std::map<std::size_t, std::string> fingerprints = check_points(spec, points);
 
   const fs::path& out = options.out_dir;
   const fs::path spec_file = out / "sweep.yaml", partial = out / "runs.csv.partial",
@@ -536,6 +593,7 @@ SweepResult run_sweep(const SweepSpec& input, const SweepOptions& options, Point
   std::vector<SweepPoint> todo;
   {
     RunsTable table(partial, header_of(spec));
+    if (options.resume) check_resumed_rows(partial, fingerprints);
     const std::set<std::size_t> have = table.completed();
     for (const SweepPoint& p : points)
       if (!have.count(p.index)) todo.push_back(p);
@@ -545,6 +603,7 @@ SweepResult run_sweep(const SweepSpec& input, const SweepOptions& options, Point
     po.runs_dir = out / "runs";
     po.keep = spec.keep;
     po.stop = options.stop;
+    po.run_timeout = options.run_timeout;
     if (spec.keep != "none") fs::create_directories(po.runs_dir);
 
     SweepProgress progress;
@@ -553,7 +612,11 @@ SweepResult run_sweep(const SweepSpec& input, const SweepOptions& options, Point
     const auto start = std::chrono::steady_clock::now();
     if (options.progress) options.progress(progress);
     runner.run(spec, todo, po, [&](const SweepRow& row) {
-      table.append(fields_of(row));
+      if (row.status == kOutputLost)
+        throw IoError(
+            describe_point(row.point) + ": its outputs could not be written: " + row.error +
+            "; the sweep stopped (--resume retries the runs not in " + partial.string() + ")");
+      table.append(fields_of(row, fingerprints.at(row.point.index)));
       ++progress.done;
       if (row.status != "complete") ++progress.failed;
       progress.elapsed_s =

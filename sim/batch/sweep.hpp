@@ -22,6 +22,10 @@ namespace tracklab::session {
 // metrics.json flattened: "ise.truth.e_x" -> value, every number of the file, sorted by name.
 std::map<std::string, double> flatten_metrics(const Metrics& metrics);
 
+// The status of a run whose files could not be written (a full disk): never a row; the sweep
+// stops with the error instead, and a resume runs it again.
+inline constexpr const char* kOutputLost = "output_lost";
+
 // What one run of a sweep gave: a row of runs.csv.
 struct SweepRow {
   SweepPoint point;
@@ -43,12 +47,33 @@ struct PointOptions {
   // k3/k4 = 0.9/0.7 loses the course at 6.2 m; 5 m sits between.
   double diverged_position_error = 5;  // m
   std::stop_token stop;                // ends the run early; its row is then not reported
+  // Wall-clock seconds a run may take in its worker process; 0: no limit. A run past it is
+  // killed and is a failed row saying so.
+  double run_timeout = 0;
+  // When set, each point runs in a process of its own, started as this command line (the
+  // `tracklab` binary with its hidden `sweep-worker` command) and served by
+  // serve_point_process(): a crash, exit(), abort or out-of-memory kill in one run is that run's
+  // failed row naming the signal or exit code, and a run that never returns can be killed.
+  // Empty: in this process (a library caller, the Python module).
+  std::vector<std::string> worker;
 };
 
 // Loads spec.config with overrides(spec, point), prepares and executes the run. Never throws:
 // a bad value or a failing run is a row with status "failed" and the error; a run ended by
 // `stop` has status "interrupted" (runners drop those rows).
 SweepRow run_point(const SweepSpec& spec, const SweepPoint& point, const PointOptions& options);
+
+// The worker process's side of PointOptions::worker: reads a job and one point from `fd` (a
+// socket, to its end), runs the point here and writes its row back. Returns the exit code.
+int serve_point_process(int fd);
+
+// A job (the spec and the options its points run with) and a point as text and back, exact, to
+// hand them to another process (an MPI rank, a worker process). The stop token stays behind.
+std::string job_to_text(const SweepSpec& spec, const PointOptions& options);
+void job_from_text(const std::string& text, SweepSpec& spec, PointOptions& options);
+// A point with its position in the sender's list first; point_from_text returns the position.
+std::string point_to_text(std::size_t position, const SweepPoint& point);
+std::size_t point_from_text(const std::string& text, SweepPoint& point);
 
 // Runs `points` and calls `done` once per finished point, always from the calling thread, in
 // completion order. Implementations: threads on this machine, ranks over MPI. A stop request ends
@@ -61,8 +86,10 @@ class PointRunner {
                    const std::function<void(const SweepRow&)>& done) = 0;
 };
 
-// `jobs` worker threads (0: one per core), each with its own backend and controller instance.
-std::unique_ptr<PointRunner> make_thread_runner(unsigned jobs);
+// `jobs` worker threads (0: one per core), each with its own backend and controller instance;
+// with `worker` (PointOptions::worker), each thread runs its points in worker processes.
+std::unique_ptr<PointRunner> make_thread_runner(unsigned jobs,
+                                                std::vector<std::string> worker = {});
 
 // What the thread runner does, for other runners that also use this machine's cores (MPI's
 // rank 0): workers pull points from a shared counter, `done` runs on the calling thread. If
@@ -88,6 +115,7 @@ struct SweepOptions {
   std::optional<std::filesystem::path> models;
   std::stop_token stop;
   std::function<void(const SweepProgress&)> progress;
+  double run_timeout = 0;  // PointOptions::run_timeout
 };
 
 // Per controller, every metric summarised over its complete runs; failures counted per metric.

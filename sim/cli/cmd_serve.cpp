@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -111,6 +112,10 @@ void add_serve_command(CLI::App& app) {
       wo.obstacles = world_obstacles(sc);
       wo.start = sc.initial_offset;
     }
+    // Locked like every output folder: two servers into one folder would write over each
+    // other's robot-N/log.csv.
+    std::optional<OutputFolder> folder;
+    if (!o->out.empty()) folder.emplace(o->out);
     wo.out = o->out;
     wo.video = o->video;
     wo.camera = o->camera;
@@ -159,6 +164,7 @@ void add_serve_command(CLI::App& app) {
     for (const std::string& f : session::finish_served_world(*world))
       std::fprintf(stderr, "serve: wrote %s\n", f.c_str());
     std::fprintf(stderr, "serve: stopped\n");
+    if (folder) folder->keep();
   });
 }
 

@@ -31,6 +31,7 @@ struct SweepArgs {
   std::size_t samples = 0;
   std::uint64_t seed = 0;
   unsigned jobs = 0;
+  double run_timeout = 0;  // s of wall clock per run; 0: none
   bool resume = false, no_plots = false;
   // Which of the flags were given: over a spec file, only those override it.
   bool has_samples = false, has_seed = false;
@@ -102,6 +103,7 @@ int sweep_command(const SweepArgs& a) {
   options.plots = !a.no_plots;
   if (!a.models.empty()) options.models = a.models;
   options.stop = interrupts.token();
+  options.run_timeout = a.run_timeout;
   ProgressBar bar("sweep", true);
   std::size_t first_done = 0;
   bool started = false;
@@ -203,11 +205,25 @@ void add_sweep_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--models", a->models, "FOPDT models YAML written by `tracklab identify`")
       ->check(CLI::ExistingFile);
+  cmd->add_option("--run-timeout", a->run_timeout,
+                  "Wall-clock seconds a run may take; past it the run is killed and is a failed "
+                  "row (0: no limit)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--resume", a->resume, "Run only what OUT/runs.csv(.partial) does not hold");
   cmd->add_flag("--no-plots", a->no_plots, "Write no figures");
   cmd->add_option("--out", a->out, "Output folder")->required();
   cmd->callback([a] {
     const int rc = sweep_command(*a);
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
+
+  // The worker process of a sweep or tune (Workers): not for people, so not in --help.
+  auto fd = std::make_shared<int>(-1);
+  CLI::App* worker = app.add_subcommand(kWorkerCommand, "");
+  worker->group("");
+  worker->add_option("fd", *fd, "The socket the point comes on")->required();
+  worker->callback([fd] {
+    const int rc = serve_point_process(*fd);
     if (rc != 0) throw CLI::RuntimeError(rc);
   });
 }

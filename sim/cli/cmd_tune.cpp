@@ -102,10 +102,16 @@ int tune_command(const TuneArgs& a) {
                     .c_str());
   for (const std::string& f : r.files) std::printf("  %s\n", f.c_str());
   if (r.interrupted) {
-    std::fprintf(stderr,
-                 "tracklab: tune interrupted after %zu evaluations; %s/tuned.yaml holds "
-                 "the best so far\n",
-                 r.history.size(), a.out.c_str());
+    // Only a file that was written is named: stopped before its first evaluation, tune has none.
+    if (r.history.empty())
+      std::fprintf(stderr,
+                   "tracklab: tune interrupted before its first evaluation; nothing was "
+                   "written\n");
+    else
+      std::fprintf(stderr,
+                   "tracklab: tune interrupted after %zu evaluations; %s/tuned.yaml holds "
+                   "the best so far\n",
+                   r.history.size(), a.out.c_str());
     return 130;
   }
   return 0;

@@ -18,13 +18,14 @@ namespace tracklab::cli {
 
 namespace {
 
-// Written by the handler, read by the watcher thread: a lock-free atomic is signal-safe.
-std::atomic<bool> g_signalled{false};
-static_assert(std::atomic<bool>::is_always_lock_free);
+// Written by the handler, read by the watcher thread: a lock-free atomic is signal-safe. Counts
+// the signals: a second one while a Deadline is armed ends the process at once.
+std::atomic<int> g_signals{0};
+static_assert(std::atomic<int>::is_always_lock_free);
 struct sigaction g_old_int, g_old_term, g_old_hup;
 
 extern "C" void on_signal(int) {
-  g_signalled.store(true);
+  g_signals.fetch_add(1);
 }
 
 }  // namespace
@@ -222,7 +223,7 @@ std::vector<std::string> scenario_overrides(
 }
 
 Interrupts::Interrupts() {
-  g_signalled.store(false);
+  g_signals.store(0);
   struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
@@ -233,10 +234,29 @@ Interrupts::Interrupts() {
   sigaction(SIGHUP, nullptr, &g_old_hup);
   if (g_old_hup.sa_handler != SIG_IGN) sigaction(SIGHUP, &sa, nullptr);
   watcher_ = std::jthread([this](std::stop_token self) {
+    using clock = std::chrono::steady_clock;
+    std::optional<clock::time_point> signalled;
+    int first = 0;  // the signal count when the stop was requested
     while (!self.stop_requested()) {
-      if (g_signalled.load()) {
+      const int n = g_signals.load();
+      if (n > 0 && !signalled) {
         source_.request_stop();
-        return;
+        signalled = clock::now();
+        first = n;
+      }
+      if (signalled) {
+        const std::lock_guard lock(mutex_);
+        // The grace runs from the signal, or from the Deadline's start when the signal came first.
+        if (armed_ && (n > first || clock::now() - std::max(*signalled, *armed_) >= kGrace)) {
+          std::fprintf(stderr,
+                       "tracklab: %s: the controller has not returned; ending the process\n",
+                       n > first ? "interrupted again"
+                                 : "the work did not stop within 0.5 s of the interrupt");
+          if (last_words_) last_words_();
+          std::fflush(stdout);
+          std::fflush(stderr);
+          ::_exit(130);
+        }
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
@@ -249,6 +269,19 @@ Interrupts::~Interrupts() {
   sigaction(SIGINT, &g_old_int, nullptr);
   sigaction(SIGTERM, &g_old_term, nullptr);
   sigaction(SIGHUP, &g_old_hup, nullptr);
+}
+
+Interrupts::Deadline Interrupts::deadline(std::function<void()> last_words) const {
+  const std::lock_guard lock(mutex_);
+  last_words_ = std::move(last_words);
+  armed_ = std::chrono::steady_clock::now();
+  return Deadline(this);
+}
+
+void Interrupts::Deadline::disarm() const {
+  const std::lock_guard lock(owner_->mutex_);
+  owner_->armed_.reset();
+  owner_->last_words_ = nullptr;
 }
 
 ProgressBar::ProgressBar(std::string label, bool lines)
@@ -291,7 +324,7 @@ OutputFolder::~OutputFolder() {
 }
 
 session::RunControl run_control(const Interrupts& interrupts, ProgressBar& bar) {
-  return {interrupts.token(), bar.callback()};
+  return {interrupts.token(), bar.callback(), {}};
 }
 
 }  // namespace tracklab::cli

@@ -3,9 +3,13 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <climits>
 #include <cmath>
+#include <functional>
 #include <map>
+#include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <stop_token>
 #include <string>
@@ -79,8 +83,34 @@ class Interrupts {
   std::stop_token token() const { return source_.get_token(); }
   bool requested() const { return source_.stop_requested(); }
 
+  // How long work under a Deadline has to answer a stop request.
+  static constexpr std::chrono::milliseconds kGrace{500};
+
+  // While it lives, work that may never return (a plugin's compute() that spins or blocks) is
+  // bounded: a stop request it has not answered within kGrace, or another signal after the first,
+  // ends the process. `last_words` runs on the watcher thread (stop the robot, say what was
+  // kept), then the process exits with 130 without unwinding: the stuck thread still holds
+  // whatever it holds. Destroyed, it disarms. One at a time.
+  class Deadline {
+   public:
+    explicit Deadline(const Interrupts* owner) : owner_(owner) {}
+    ~Deadline() { disarm(); }
+    // Early, once the work has answered the stop (RunControl::honoured): what is left is
+    // writing files, which must not be cut short.
+    void disarm() const;
+    Deadline(const Deadline&) = delete;
+    Deadline& operator=(const Deadline&) = delete;
+
+   private:
+    const Interrupts* owner_;
+  };
+  [[nodiscard]] Deadline deadline(std::function<void()> last_words) const;
+
  private:
   std::stop_source source_;
+  mutable std::mutex mutex_;  // guards the deadline's state, shared with the watcher
+  mutable std::function<void()> last_words_;
+  mutable std::optional<std::chrono::steady_clock::time_point> armed_;  // when the Deadline began
   std::jthread watcher_;  // turns the handler's flag into a stop request (not signal-safe itself)
 };
 

@@ -1,6 +1,7 @@
 #include "sim/cli/workers.hpp"
 
 #include <cstdlib>
+#include <filesystem>
 #include <stdexcept>
 
 namespace tracklab::cli {
@@ -13,6 +14,13 @@ bool under_mpirun() {
   return false;
 }
 
+std::vector<std::string> worker_command() {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) throw std::runtime_error("cannot find this program (/proc/self/exe): " + ec.message());
+  return {self.string(), kWorkerCommand};
+}
+
 Workers::Workers(const std::string& command, unsigned jobs, std::stop_token stop) {
 #ifdef TRACKLAB_WITH_MPI
   (void)command;  // only the refusal below names it
@@ -23,7 +31,7 @@ Workers::Workers(const std::string& command, unsigned jobs, std::stop_token stop
       return;
     }
     // Before anything can be refused, so that a refusal still releases the other ranks.
-    runner_ = session::mpi::make_rank0_runner(*session_, jobs);
+    runner_ = session::mpi::make_rank0_runner(*session_, jobs, worker_command());
     return;
   }
 #else
@@ -35,7 +43,7 @@ Workers::Workers(const std::string& command, unsigned jobs, std::stop_token stop
                              "run the whole " +
                              command);
 #endif
-  runner_ = session::make_thread_runner(jobs);
+  runner_ = session::make_thread_runner(jobs, worker_command());
 }
 
 Workers::~Workers() = default;

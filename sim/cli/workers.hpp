@@ -6,6 +6,7 @@
 #include <memory>
 #include <stop_token>
 #include <string>
+#include <vector>
 
 #include "sim/batch/sweep.hpp"
 #ifdef TRACKLAB_WITH_MPI
@@ -13,6 +14,12 @@
 #endif
 
 namespace tracklab::cli {
+
+// The hidden command a worker process runs: one sweep point, handed over the descriptor given
+// (session::serve_point_process). Each run in its own process: a crash is that run's row.
+inline constexpr const char* kWorkerCommand = "sweep-worker";
+// This program with kWorkerCommand: PointOptions::worker.
+std::vector<std::string> worker_command();
 
 // The environment says this process is one of several ranks, whether or not MPI was built in.
 bool under_mpirun();

@@ -16,7 +16,7 @@ namespace {
 constexpr std::size_t kBufferSize = 1 << 16;
 
 [[noreturn]] void fail(const std::filesystem::path& p, const char* what, int err) {
-  throw std::runtime_error(p.string() + ": " + what + ": " + std::strerror(err));
+  throw IoError(p.string() + ": " + what + ": " + std::strerror(err));
 }
 
 // Makes the rename itself durable; a folder that cannot be opened is not worth failing the run.
@@ -66,14 +66,23 @@ AtomicFile::~AtomicFile() {
   if (!committed_ && !keep_temp_) ::unlink(tmp_.c_str());
 }
 
+void AtomicFile::keep_and_throw(const IoError& e) {
+  keep_temp_ = true;
+  throw IoError(std::string(e.what()) + "; what was written before is kept in " + tmp_.string());
+}
+
 void AtomicFile::write(std::string_view data) {
   if (committed_ || fd_ < 0) throw std::runtime_error(path_.string() + ": write after commit");
-  if (buffer_.size() + data.size() > kBufferSize) flush();
-  if (data.size() >= kBufferSize) {
-    buffer_.assign(data);
-    flush();
-  } else {
-    buffer_.append(data);
+  try {
+    if (buffer_.size() + data.size() > kBufferSize) flush();
+    if (data.size() >= kBufferSize) {
+      buffer_.assign(data);
+      flush();
+    } else {
+      buffer_.append(data);
+    }
+  } catch (const IoError& e) {
+    keep_and_throw(e);
   }
 }
 
@@ -94,16 +103,20 @@ void AtomicFile::flush() {
 
 void AtomicFile::commit() {
   if (committed_ || fd_ < 0) throw std::runtime_error(path_.string() + ": committed twice");
-  flush();
-  if (::fsync(fd_) != 0) fail(tmp_, "fsync failed", errno);
-  int fd = fd_;
-  fd_ = -1;
-  if (::close(fd) != 0) fail(tmp_, "close failed", errno);
+  try {
+    flush();
+    if (::fsync(fd_) != 0) fail(tmp_, "fsync failed", errno);
+    int fd = fd_;
+    fd_ = -1;
+    if (::close(fd) != 0) fail(tmp_, "close failed", errno);
+  } catch (const IoError& e) {
+    keep_and_throw(e);
+  }
   if (::rename(tmp_.c_str(), path_.c_str()) != 0) {
     const int err = errno;
     keep_temp_ = true;
-    throw std::runtime_error(path_.string() + ": cannot rename into place: " + std::strerror(err) +
-                             "; the data is kept in " + tmp_.string());
+    throw IoError(path_.string() + ": cannot rename into place: " + std::strerror(err) +
+                  "; the data is kept in " + tmp_.string());
   }
   committed_ = true;
   sync_folder(path_);
@@ -111,8 +124,14 @@ void AtomicFile::commit() {
 
 void write_file_atomically(const std::filesystem::path& path, std::string_view content) {
   AtomicFile file(path);
-  file.write(content);
-  file.commit();
+  try {
+    file.write(content);
+    file.commit();
+  } catch (const IoError& e) {
+    file.discard();
+    const std::string what = e.what();  // without the note on the temporary, which goes
+    throw IoError(what.substr(0, what.find("; ")));
+  }
 }
 
 }  // namespace tracklab

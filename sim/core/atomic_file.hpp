@@ -5,19 +5,29 @@
 #pragma once
 
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 
 namespace tracklab {
 
-// Writes content to path atomically. Throws std::runtime_error naming the path on any failure.
+// An output that could not be written (a full disk, an I/O error): not the fault of the run that
+// produced it. A batch stops on it (the run can be retried) instead of counting a failed run.
+class IoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Writes content to path atomically. Throws IoError naming the path on any failure; no
+// temporary is left (the caller still has the content).
 void write_file_atomically(const std::filesystem::path& path, std::string_view content);
 
 // Whether `name` is one of AtomicFile's temporaries for a file called `target` ("log.csv").
 bool is_temporary_of(const std::string& name, const std::string& target);
 
 // Streams to its temporary; commit() makes it PATH. Destroyed without commit(), it removes the
-// temporary. A failed rename keeps the temporary (the data is there) and names it in the error.
+// temporary. A failed write, fsync or rename keeps the temporary (what reached it is the only
+// copy: a run's log up to the full disk) and names it in the IoError.
 class AtomicFile {
  public:
   // Creates a new temporary beside PATH; throws naming it when it cannot (missing or unwritable
@@ -27,14 +37,17 @@ class AtomicFile {
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
 
-  void write(std::string_view data);  // buffered; throws on a write error (disk full, ...)
+  void write(std::string_view data);  // buffered; throws IoError on a write error (disk full)
   void commit();                      // flush, fsync, rename to PATH, fsync the folder; once only
+  // Removes the temporary on destruction even after a failure (the caller holds the data).
+  void discard() noexcept { keep_temp_ = false; }
   bool committed() const { return committed_; }
   const std::filesystem::path& path() const { return path_; }
   const std::filesystem::path& temp_path() const { return tmp_; }
 
  private:
   void flush();
+  [[noreturn]] void keep_and_throw(const IoError& e);
   std::filesystem::path path_, tmp_;
   int fd_ = -1;
   std::string buffer_;

@@ -63,16 +63,27 @@ std::string sha256_of_file(const fs::path& path, const std::string& label) {
   std::ostringstream bytes;
   bytes << in.rdbuf();
   if (!in && !in.eof()) throw ControllerError(label + ": cannot read the file to hash it");
-  const std::string data = bytes.str();
+  try {
+    return sha256_hex(bytes.str());
+  } catch (const std::runtime_error&) {
+    throw ControllerError(label + ": SHA-256 of the file failed");
+  }
+}
+
+}  // namespace
+
+std::string sha256_hex(std::string_view bytes) {
   unsigned char md[EVP_MAX_MD_SIZE];
   unsigned int n = 0;
-  if (EVP_Digest(data.data(), data.size(), md, &n, EVP_sha256(), nullptr) != 1)
-    throw ControllerError(label + ": SHA-256 of the file failed");
+  if (EVP_Digest(bytes.data(), bytes.size(), md, &n, EVP_sha256(), nullptr) != 1)
+    throw std::runtime_error("SHA-256 failed");
   static const char* hex = "0123456789abcdef";
   std::string out;
   for (unsigned int i = 0; i < n; ++i) out += {hex[md[i] >> 4], hex[md[i] & 15]};
   return out;
 }
+
+namespace {
 
 std::vector<ControllerParam> check_params(const tl_controller_plugin& d, const std::string& label) {
   if (d.n_params > 0 && !d.params)

@@ -9,6 +9,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -23,6 +24,10 @@ class ControllerError : public std::runtime_error {
 };
 
 // One parameter a plugin declares, as the host checks and shows it.
+// The SHA-256 of `bytes` as 64 lowercase hex digits (OpenSSL): what identifies a plugin binary,
+// and a sweep point's resolved content.
+std::string sha256_hex(std::string_view bytes);
+
 struct ControllerParam {
   std::string name, unit, help;
   double default_value = 0, min = 0, max = 0;

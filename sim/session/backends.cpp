@@ -76,6 +76,38 @@ std::unique_ptr<Backend> make_backend(const Scenario& s, const Pose2& start_pose
                            "' (expected sim, model or arcos)");
 }
 
+RobotReport GuardedBackend::read() {
+  const std::lock_guard lock(mutex_);
+  return inner_->read();
+}
+
+void GuardedBackend::write(const Twist2& command) {
+  const std::lock_guard lock(mutex_);
+  inner_->write(command);
+}
+
+void GuardedBackend::advance(double period) {
+  const std::lock_guard lock(mutex_);
+  inner_->advance(period);
+}
+
+void GuardedBackend::stop() noexcept {
+  const std::lock_guard lock(mutex_);
+  inner_->stop();
+}
+
+std::string GuardedBackend::stop_error() const {
+  const std::lock_guard lock(mutex_);
+  return inner_->stop_error();
+}
+
+bool GuardedBackend::stop_within(std::chrono::milliseconds wait) noexcept {
+  const std::unique_lock lock(mutex_, wait);
+  if (!lock.owns_lock()) return false;
+  inner_->stop();
+  return true;
+}
+
 void check_period(Backend& backend, double T) {
   const double step = backend.step_period();
   const double n = T / step;

@@ -3,7 +3,9 @@
 // implementation of Backend.
 #pragma once
 
+#include <chrono>
 #include <memory>
+#include <mutex>
 
 #include "sim/robot/profile.hpp"
 #include "sim/session/run_session.hpp"
@@ -16,6 +18,33 @@ std::unique_ptr<Backend> make_backend(const Scenario& scenario, const Pose2& sta
 // The Bullet Pioneer of `profile` on a floor of the given friction, at `start`.
 std::unique_ptr<Backend> make_sim_backend(const RobotProfile& profile, double floor_friction,
                                           const Pose2& start = {});
+
+// A backend whose stop() may come from another thread: every call holds one lock, so a stop from
+// a signal's watcher never meets the run loop inside the robot's link. For a robot that outlives
+// the process (arcos) when its controller never returns: the loop's thread is then stuck in the
+// controller, not in the backend, and the watcher stops the robot before the process ends.
+class GuardedBackend final : public Backend {
+ public:
+  explicit GuardedBackend(std::unique_ptr<Backend> inner) : inner_(std::move(inner)) {}
+  std::string name() const override { return inner_->name(); }
+  RobotLimits limits() const override { return inner_->limits(); }
+  double step_period() const override { return inner_->step_period(); }
+  std::string step_name() const override { return inner_->step_name(); }
+  RobotReport read() override;
+  void write(const Twist2& command) override;
+  void advance(double period) override;
+  void stop() noexcept override;
+  std::string stop_error() const override;
+  const GroundTruth* ground_truth() const override { return inner_->ground_truth(); }
+  // stop() from any thread, waiting at most `wait` for a call under way (a backend call is
+  // bounded by the link's own timeouts). False when the call did not end in time: not stopped.
+  bool stop_within(std::chrono::milliseconds wait) noexcept;
+  Backend& inner() { return *inner_; }
+
+ private:
+  std::unique_ptr<Backend> inner_;
+  mutable std::timed_mutex mutex_;
+};
 
 // Throws unless T is a whole number of the backend's own steps (physics steps in simulation,
 // motor-report cycles over ARCOS): otherwise the robot's time and the reference's drift apart.

@@ -44,6 +44,12 @@ void write_tables(const Comparison& c, const fs::path& out_dir) {
       csv << '\n';
     }
   }
+  // A table of runs cut short says so: its numbers are not comparable with a whole run's.
+  if (!c.complete()) {
+    csv << "status,,";
+    for (const auto& col : c.columns) csv << ',' << status_name(col.outcome.status);
+    csv << '\n';
+  }
   json << "{\n  \"title\": " << json_quoted(c.title) << ",\n  \"index\": \"ISE, paper eq. 43\",\n"
        << "  \"units\": {\"e_x\": \"m^2\", \"e_y\": \"m^2\", \"e_v\": \"m^2/s^2\", "
           "\"e_w\": \"rad^2/s^2\"},\n  \"complete\": "
@@ -130,6 +136,13 @@ std::string format_ise_table(const Comparison& c, bool truth,
   std::ostringstream o;
   char buf[64];
   o << c.title << " - ISE (paper eq. 43), " << (truth ? "ground truth" : "odometry") << "\n";
+  if (!c.complete()) {
+    o << "INTERRUPTED: not every run reached its end (";
+    for (std::size_t i = 0; i < c.columns.size(); ++i)
+      o << (i ? ", " : "") << c.columns[i].controller << " "
+        << status_name(c.columns[i].outcome.status);
+    o << "); these numbers are of cut-short runs\n";
+  }
   std::snprintf(buf, sizeof buf, "%-5s %-10s", "", "unit");
   o << buf;
   for (const auto& col : c.columns) {

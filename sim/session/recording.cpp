@@ -2,13 +2,16 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <optional>
+#include <set>
 #include <stdexcept>
 
 #include "render/camera.hpp"
 #include "render/plots.hpp"
 #include "render/renderer.hpp"
 #include "render/video.hpp"
+#include "sim/core/atomic_file.hpp"
 #include "sim/physics/sim_backend.hpp"
 #include "sim/session/run_session.hpp"
 #include "sim/session/scene_shapes.hpp"
@@ -321,7 +324,12 @@ void Recording::plot(const std::vector<fs::path>& run_dirs, const fs::path& comp
   if (!impl_->options.plots) return;
   auto draw = [&](const std::vector<render::RunLog>& logs, const fs::path& dir) {
     try {
-      for (const auto& f : render::write_figures(logs, dir)) impl_->files.push_back(f.string());
+      std::string manifest;
+      for (const auto& f : render::write_figures(logs, dir)) {
+        impl_->files.push_back(f.string());
+        manifest += f.filename().string() + "\n";
+      }
+      write_file_atomically(dir / kFigureManifest, manifest);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "tracklab: figures in %s not drawn: %s\n", dir.c_str(), e.what());
     }
@@ -341,14 +349,21 @@ void Recording::plot(const std::vector<fs::path>& run_dirs, const fs::path& comp
 }
 
 void remove_figures(const fs::path& dir) {
+  std::ifstream in(dir / kFigureManifest);
+  if (!in) return;  // no figures of tracklab's here
+  std::set<std::string> ours;
   for (const char* stem : {"xy", "speeds", "errors"})
-    for (const char* ext : {".png", ".svg"}) {
-      std::error_code ec;
-      fs::remove(dir / (std::string(stem) + ext), ec);
-      if (ec)
-        throw std::runtime_error((dir / (std::string(stem) + ext)).string() +
-                                 ": cannot remove the earlier run's figure: " + ec.message());
-    }
+    for (const char* ext : {".png", ".svg"}) ours.insert(std::string(stem) + ext);
+  for (std::string name; std::getline(in, name);) {
+    if (!ours.count(name)) continue;  // a manifest names only what plot draws
+    std::error_code ec;
+    fs::remove(dir / name, ec);
+    if (ec)
+      throw std::runtime_error((dir / name).string() +
+                               ": cannot remove the earlier run's figure: " + ec.message());
+  }
+  std::error_code ec;
+  fs::remove(dir / kFigureManifest, ec);
 }
 
 std::vector<std::string> Recording::files() const {

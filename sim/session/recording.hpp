@@ -51,7 +51,12 @@ class Recording {
   std::unique_ptr<Impl> impl_;
 };
 
-// Removes the figures Recording::plot draws (xy, speeds, errors; PNG and SVG) from dir, if there.
+// The list of figures Recording::plot drew into a folder, one file name a line: a rerun removes
+// those and no others (a user's own xy.png in the folder is not tracklab's to delete).
+inline constexpr const char* kFigureManifest = ".tracklab-figures";
+
+// Removes the figures an earlier Recording::plot drew into dir, as its manifest lists them (only
+// names plot draws: xy, speeds, errors; PNG and SVG), and the manifest.
 void remove_figures(const std::filesystem::path& dir);
 
 }  // namespace tracklab::session

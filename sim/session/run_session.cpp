@@ -51,13 +51,14 @@ std::pair<RobotProfile::Fopdt, RobotProfile::Fopdt> load_models(
     const Scenario& s, const std::optional<fs::path>& models_file) {
   RobotProfile::Fopdt lin, ang;
   if (models_file) {
+    const std::optional<std::string> text = read_yaml_file(*models_file);
+    if (!text) throw std::runtime_error(models_file->string() + ": cannot read the models file");
     YAML::Node root;
     try {
-      root = YAML::LoadFile(models_file->string());
+      root = load_yaml(*text, models_file->string());
     } catch (const YAML::Exception& e) {
       throw std::runtime_error(models_file->string() + ": " + e.what());
     }
-    check_unique_keys(root, models_file->string());
     auto read = [&](const char* channel, RobotProfile::Fopdt& m) {
       const YAML::Node n = root[channel];
       if (!n || !n.IsMap())
@@ -129,6 +130,13 @@ PreparedRun prepare_run(const Scenario& scenario, const std::optional<fs::path>&
 
 FolderLock prepare_output_dir(const fs::path& out_dir) {
   std::error_code ec;
+  // A link would put the outputs (and a rerun's deletions) in a folder that is not the one named:
+  // `--out` on a link to /etc wrote /etc/log.csv.
+  std::string named = out_dir.string();
+  while (named.size() > 1 && named.back() == '/') named.pop_back();
+  if (fs::is_symlink(fs::symlink_status(named, ec)))
+    throw std::runtime_error(out_dir.string() + ": the output folder is a symbolic link (to " +
+                             fs::read_symlink(named, ec).string() + "); give the folder itself");
   fs::create_directories(out_dir, ec);
   if (ec)
     throw std::runtime_error(out_dir.string() +
@@ -174,6 +182,7 @@ std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
     while (running()) try {
         if (control.stop.stop_requested()) {
           for (auto& l : loops) l->interrupt();
+          if (control.honoured) control.honoured();
           break;
         }
         for (std::size_t i = 0; i < loops.size(); ++i) {
@@ -211,7 +220,7 @@ std::vector<RunOutcome> execute_runs(const std::vector<PreparedRun*>& runs,
       write_errors += std::string(write_errors.empty() ? "" : "; ") + e.what();
     }
   }
-  if (!write_errors.empty()) throw std::runtime_error(write_errors);
+  if (!write_errors.empty()) throw OutputError(write_errors, std::move(outcomes));
   return outcomes;
 }
 

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "sim/core/atomic_file.hpp"
 #include "sim/core/backend.hpp"
 #include "sim/core/folder_lock.hpp"
 #include "sim/experiment/controller_plugin.hpp"
@@ -31,6 +32,9 @@ std::string set_number(const std::string& key, double value);
 struct RunControl {
   std::stop_token stop;
   std::function<void(double done, double total)> progress;
+  // Called once the loop has honoured `stop` (every robot stopped), before any file is written:
+  // from then on the work is the loop's own, not a controller's that may never return.
+  std::function<void()> honoured;
 };
 
 // Options of the backend that the scenario file does not carry (hardware addresses).
@@ -79,6 +83,15 @@ struct RunOutcome {
   double last_t = 0;  // s, time of the last logged period
   // Why the stop could not be sent to the robot (a dead link); empty when it was.
   std::string stop_error;
+};
+
+// What execute_runs throws when some run's files could not be written (a full disk): the runs
+// themselves ended, every robot stopped, and their outcomes are here for the caller to report.
+class OutputError : public IoError {
+ public:
+  OutputError(const std::string& what, std::vector<RunOutcome> outcomes)
+      : IoError(what), outcomes(std::move(outcomes)) {}
+  std::vector<RunOutcome> outcomes;
 };
 
 class Recording;

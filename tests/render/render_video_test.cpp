@@ -220,6 +220,45 @@ TEST_F(VideoTest, VideoWriterEncodesGivenFrames) {
   EXPECT_NEAR(p.fps, 25, 1e-9);
 }
 
+// The video is written under a temporary name and renamed once its trailer is written: while
+// it records, nothing lies under the final name that a player would find unplayable.
+TEST_F(VideoTest, TheFinalNameAppearsOnlyOnceTheVideoIsWhole) {
+  const fs::path file = out("whole.mp4");
+  {
+    tr::VideoOptions o;
+    o.file = file;
+    o.width = 64, o.height = 48, o.fps = 25, o.preset = "ultrafast";
+    tr::VideoWriter w(o);
+    w.write(tr::Image{64, 48, std::vector<std::uint8_t>(64 * 48 * 4, 128)}, 5);
+    EXPECT_FALSE(fs::exists(file));
+    w.finish();
+    EXPECT_TRUE(fs::exists(file));
+  }
+  EXPECT_EQ(probe(file).frames, 5);
+  for (const auto& e : fs::directory_iterator(file.parent_path()))
+    EXPECT_EQ(e.path().extension(), ".mp4") << "left behind: " << e.path();
+}
+
+// MP4 bytes under another name would be a file that lies about itself; a run's own log.csv or
+// xy.png given as the video would be overwritten.
+TEST_F(VideoTest, ANameOtherThanMp4IsRefused) {
+  for (const char* name : {"run.avi", "log.csv", "xy.png", "video"}) {
+    tr::VideoOptions o;
+    o.file = out(name);
+    o.width = 64, o.height = 48;
+    try {
+      tr::validate(o);
+      ADD_FAILURE() << name << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("give a FILE.mp4"), std::string::npos) << e.what();
+    }
+  }
+  tr::VideoOptions o;
+  o.file = out("upper.MP4");
+  o.width = 64, o.height = 48;
+  EXPECT_NO_THROW(tr::validate(o));
+}
+
 TEST_F(VideoTest, BadInputIsRejectedWhenOpening) {
   auto message = [](const tr::RecorderOptions& o) -> std::string {
     try {

@@ -627,8 +627,27 @@ Server::RobotStatus Server::status(std::size_t robot) const {
   return st;
 }
 
+void Server::log_connection(const std::string& line) {
+  const auto now = SteadyClock::now();
+  if (now - connection_window_ >= kConnectionWindow) {
+    if (connection_hidden_ > 0)
+      opt_.log(std::to_string(connection_hidden_) + " more connection message(s) not shown");
+    connection_window_ = now;
+    connection_lines_ = 0;
+    connection_hidden_ = 0;
+  }
+  if (connection_lines_ < kConnectionLines) {
+    ++connection_lines_;
+    opt_.log(line);
+  } else if (connection_hidden_++ == 0) {
+    opt_.log("more than " + std::to_string(kConnectionLines) + " connection messages in " +
+             std::to_string(kConnectionWindow.count()) +
+             " s: the rest of this stretch are counted, not shown");
+  }
+}
+
 void Server::drop(Slot& s, const std::string& why, bool bad_input, bool line_dead) {
-  opt_.log(s.name() + ": closing connection: " + why);
+  log_connection(s.name() + ": closing connection: " + why);
   // Safety first: a vanished client must not leave the robot driving.
   s.robot->command({0, 0});
   if (bad_input) ++s.status.dropped;
@@ -774,10 +793,11 @@ void Server::poll_io(std::chrono::milliseconds wait) {
       if (s.conn) {
         // One client per robot, as the real serial port: refuse the newcomer, keep the first.
         ++s.status.refused;
-        opt_.log(s.name() + ": refused " + c->description() + ": a client is already connected");
+        log_connection(s.name() + ": refused " + c->description() +
+                       ": a client is already connected");
         continue;  // c closes here
       }
-      opt_.log(s.name() + ": client " + c->description() + " connected");
+      log_connection(s.name() + ": client " + c->description() + " connected");
       c->limit_send_buffer(static_cast<int>(opt_.max_queue));
       s.conn = std::move(c);
       new_session(s, false);

@@ -183,6 +183,14 @@ class Server {
   void flush(Slot& s);
   void service(Slot& s);                              // reads and handles what a connection sent
   void expire(Slot& s, SteadyClock::time_point now);  // closes a connection past its deadline
+  // Logs a connection's arrival or end, at most kConnectionLines per kConnectionWindow: a flood
+  // of garbage connections (thousands a second) is counted, not written line by line.
+  void log_connection(const std::string& line);
+  static constexpr int kConnectionLines = 20;
+  static constexpr std::chrono::seconds kConnectionWindow{10};
+  SteadyClock::time_point connection_window_{};
+  int connection_lines_ = 0;
+  std::uint64_t connection_hidden_ = 0;
   void new_session(Slot& s, bool serial);
   ServedWorld& world_;
   ServerOptions opt_;
