@@ -47,3 +47,8 @@ set_tests_properties(cli_report_in_browser PROPERTIES LABELS "cli;browser" TIMEO
 tracklab_add_gtests(LIBS tracklab_hardware TESTS cli_safety_test)
 add_dependencies(cli_safety_test tracklab tracklab_controllers ctl_plugin_faulty)
 target_compile_definitions(cli_safety_test PRIVATE TRACKLAB_EXE="$<TARGET_FILE:tracklab>")
+# Inputs that must not hang or crash the command: YAML that expands without end, controllers that
+# never return (an ARCOS server in the test process sees the stop arrive).
+tracklab_add_gtests(LIBS tracklab_hardware TESTS cli_reliability_test)
+add_dependencies(cli_reliability_test tracklab tracklab_controllers ctl_plugin_faulty)
+target_compile_definitions(cli_reliability_test PRIVATE TRACKLAB_EXE="$<TARGET_FILE:tracklab>")

@@ -1,5 +1,9 @@
 // A test plugin that misbehaves on request: parameter `mode` picks the fault.
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -7,11 +11,29 @@
 
 namespace {
 
-enum Mode { kOk, kThrow, kThrowOther, kNan, kInf, kFail, kConfigureFail, kConfigureThrow };
+enum Mode {
+  kOk,
+  kThrow,
+  kThrowOther,
+  kNan,
+  kInf,
+  kFail,
+  kConfigureFail,
+  kConfigureThrow,
+  kSpin,   // from period 10 on, a busy loop that never returns
+  kBlock,  // from period 10 on, waits for a signal forever
+  kSegv,   // a null write
+  kExit0,  // _exit(0): the process ends as if all went well
+  kAbort,
+  kHog,   // allocates and touches memory until the allocation fails or the process is killed
+  kExit,  // exit(0): atexit handlers run, then the process ends as if all went well
+};
 
 const tl_param_info kParams[] = {
     {"mode", 0, 0, 0, "1", "which fault to show",
-     "ok|throw|throw_other|nan|inf|fail|configure_fail|configure_throw", 0},
+     "ok|throw|throw_other|nan|inf|fail|configure_fail|configure_throw|spin|block|segv|exit0|"
+     "abort|hog|exit",
+     0},
     {"x", 1, 0, 10, "m/s", "v_cmd when mode is ok", nullptr, TL_PARAM_MIN_OPEN},
 };
 
@@ -38,10 +60,42 @@ int configure(void* self, const tl_controller_config* c, char* err, size_t err_l
   return 0;
 }
 void reset(void*) {}
-int compute(void* self, const tl_controller_input*, tl_controller_output* out, char* err,
+int compute(void* self, const tl_controller_input* in, tl_controller_output* out, char* err,
             size_t err_len) {
   auto* f = static_cast<Faulty*>(self);
   switch (f->mode) {
+    case kSpin:
+      if (in->n >= 10) {
+        std::fprintf(stderr, "faulty: stuck in compute\n");  // tests wait for this line
+        for (;;) asm volatile("" ::: "memory");              // a loop the optimiser keeps
+      }
+      out->v_cmd = f->x;
+      return 0;
+    case kBlock:
+      if (in->n >= 10) {
+        std::fprintf(stderr, "faulty: stuck in compute\n");
+        for (;;) pause();
+      }
+      out->v_cmd = f->x;
+      return 0;
+    case kSegv:
+      *static_cast<volatile int*>(nullptr) = 1;
+      return 0;
+    case kExit0:
+      _exit(0);
+    case kAbort:
+      abort();
+    case kExit:
+      exit(0);
+    case kHog:
+      for (;;) {
+        auto* p = static_cast<char*>(malloc(std::size_t{64} << 20));
+        if (!p) {
+          snprintf(err, err_len, "out of memory");
+          return 4;
+        }
+        memset(p, 1, std::size_t{64} << 20);
+      }
     case kThrow:
       throw std::runtime_error("compute exploded");
     case kThrowOther:
