@@ -182,8 +182,8 @@ double parse_within(const Entry& e, double lo, double hi, const char* unit, bool
   const double v = parse_number(e);
   if (v < lo || v > hi || (open_low && v == lo))
     fail(e, std::string("expected a number ") + (open_low ? "> " : ">= ") + format_number(lo) +
-                " and <= " + format_number(hi) + unit + " (a plausible value), got '" + e.value +
-                "'");
+                unit + " and <= " + format_number(hi) + unit + " (a plausible value), got '" +
+                e.value + "'");
   return v;
 }
 

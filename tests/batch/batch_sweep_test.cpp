@@ -109,7 +109,9 @@ TEST(Sweep, RunsCsvIsByteIdenticalForOneAndTwoJobs) {
       "index", "seed", "controller", "controller.k_x", "world.floor_friction", "status", "error"};
   ASSERT_GE(h.size(), lead.size());
   EXPECT_EQ(std::vector<std::string>(h.begin(), h.begin() + 7), lead);
-  EXPECT_TRUE(std::is_sorted(h.begin() + 7, h.end()));
+  // The metrics sorted by name, then the row's fingerprint (what --resume checks it against).
+  EXPECT_TRUE(std::is_sorted(h.begin() + 7, h.end() - 1));
+  EXPECT_EQ(h.back(), "fingerprint");
   for (std::size_t i = 1; i < rows.size(); ++i) {
     EXPECT_EQ(rows[i][0], std::to_string(i - 1));
     EXPECT_EQ(rows[i][5], "complete") << rows[i][6];

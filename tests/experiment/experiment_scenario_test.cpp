@@ -145,8 +145,8 @@ TEST_F(ScenarioTest, NumbersOutsideTheirPlausibleRangeAreRefusedAtLoad) {
     const std::string set = std::string(key) + "=1e308";
     error_of({}, {set}, {"--set " + set, key, "(a plausible value)", "'1e308'"});
   }
-  error_of({}, {"robot.payload.mass=-1"}, {"robot.payload.mass", ">= 0 and <= 1000 kg"});
-  error_of({}, {"duration=0"}, {"duration", "expected a number > 0 and <= "});
+  error_of({}, {"robot.payload.mass=-1"}, {"robot.payload.mass", ">= 0 kg and <= 1000 kg"});
+  error_of({}, {"duration=0"}, {"duration", "expected a number > 0 s and <= "});
   // The ends of a range are plausible values.
   EXPECT_NO_THROW(
       load_scenario({}, {"robot.payload.mass=1000", "initial_offset.x=-1e4"}, options_));
