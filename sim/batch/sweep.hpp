@@ -50,10 +50,11 @@ struct PointOptions {
   // Wall-clock seconds a run may take in its worker process; 0: no limit. A run past it is
   // killed and is a failed row saying so.
   double run_timeout = 0;
-  // When set, each point runs in a process of its own, started as this command line (the
-  // `tracklab` binary with its hidden `sweep-worker` command) and served by
-  // serve_point_process(): a crash, exit(), abort or out-of-memory kill in one run is that run's
-  // failed row naming the signal or exit code, and a run that never returns can be killed.
+  // When set, points run in worker processes started as this command line (the `tracklab`
+  // binary with its hidden `sweep-worker` command) and served by serve_point_process(), one per
+  // worker thread, kept from point to point and started again when one dies: a crash, exit(),
+  // abort or out-of-memory kill in one run is that run's failed row naming the signal or exit
+  // code, and a run that never returns can be killed.
   // Empty: in this process (a library caller, the Python module).
   std::vector<std::string> worker;
 };
@@ -63,8 +64,9 @@ struct PointOptions {
 // `stop` has status "interrupted" (runners drop those rows).
 SweepRow run_point(const SweepSpec& spec, const SweepPoint& point, const PointOptions& options);
 
-// The worker process's side of PointOptions::worker: reads a job and one point from `fd` (a
-// socket, to its end), runs the point here and writes its row back. Returns the exit code.
+// The worker process's side of PointOptions::worker: reads a job and a point at a time from `fd`
+// (a socket), runs the point here and writes its row back, until the socket closes. Returns the
+// exit code.
 int serve_point_process(int fd);
 
 // A job (the spec and the options its points run with) and a point as text and back, exact, to

@@ -15,8 +15,8 @@
 
 namespace tracklab::cli {
 
-// The hidden command a worker process runs: one sweep point, handed over the descriptor given
-// (session::serve_point_process). Each run in its own process: a crash is that run's row.
+// The hidden command a worker process runs: sweep points, handed over the descriptor given
+// (session::serve_point_process). Runs in processes of their own: a crash is that run's row.
 inline constexpr const char* kWorkerCommand = "sweep-worker";
 // This program with kWorkerCommand: PointOptions::worker.
 std::vector<std::string> worker_command();
