@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "sim/hardware/arcos/arcos_backend.hpp"
@@ -22,6 +23,38 @@ Twist2 as_sent(const Backend& backend, const Twist2& c) {
 }
 
 }  // namespace
+
+SafetyGate::SafetyGate(const CommandLimits& limits, std::optional<Fence> fence, double period,
+                       double brake_timeout)
+    : limiter_(limits), fence_(fence), period_(period), brake_timeout_(brake_timeout) {}
+
+Twist2 SafetyGate::operator()(const Twist2& planned, const RobotReport& latest) {
+  // The run loop's rest: under a wheel tick per report.
+  constexpr double kRestV = 0.005, kRestW = 0.01;  // m/s, rad/s
+  const double t = static_cast<double>(n_++) * period_;
+  if (fence_) {
+    const double margin = fence_->margin(latest.odom.x, latest.odom.y);
+    if (braking_since_ < 0 && margin < 0) {
+      braking_since_ = t;
+      limiter_.reset();
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "left the fence %s at t = %g s (margin %.3g m)",
+                    format_fence(*fence_).c_str(), t, margin);
+      why_ = buf;
+      return {0, 0};  // the stop first: sent at once
+    }
+  }
+  if (braking_since_ >= 0) {
+    const bool at_rest = t > braking_since_ && std::abs(latest.twist.v) < kRestV &&
+                         std::abs(latest.twist.w) < kRestW;
+    if (at_rest || t - braking_since_ >= brake_timeout_)
+      throw FenceExit(why_ + ": braked to rest and stopped");
+    return {0, 0};
+  }
+  const Twist2 sent = limiter_.apply(t, period_, planned);
+  saturation_.add(t, period_, limiter_.clamped());
+  return sent;
+}
 
 RobotIdentity identify_backend(const Backend& backend, const std::string& robot) {
   RobotIdentity id;
@@ -61,6 +94,7 @@ CommandLog record(Backend& backend, const ExcitePlan& plan, const RobotIdentity&
   const auto start = clock::now();
   auto since = [&] { return std::chrono::duration<double>(clock::now() - start).count(); };
   try {
+    backend.activate();  // the motors: the last step before the first period
     for (std::size_t k = 0; k < plan.commands.size(); ++k) {
       if (options.stop.stop_requested())
         throw std::runtime_error("excite: stopped after " + std::to_string(k) + " of " +

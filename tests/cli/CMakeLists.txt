@@ -52,3 +52,8 @@ set_tests_properties(cli_report_in_browser PROPERTIES LABELS "cli;browser" TIMEO
 tracklab_add_gtests(LIBS tracklab_hardware TESTS cli_safety_test)
 add_dependencies(cli_safety_test tracklab tracklab_controllers ctl_plugin_faulty)
 target_compile_definitions(cli_safety_test PRIVATE TRACKLAB_EXE="$<TARGET_FILE:tracklab>")
+
+# excite on the served RampRobot over the ARCOS wire: the caps, the soft start, the fence.
+tracklab_add_gtests(LIBS tracklab_session TESTS cli_excite_safety_test)
+add_dependencies(cli_excite_safety_test tracklab)
+target_compile_definitions(cli_excite_safety_test PRIVATE TRACKLAB_EXE="$<TARGET_FILE:tracklab>")
