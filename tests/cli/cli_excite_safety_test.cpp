@@ -120,6 +120,8 @@ TEST_F(CliExciteSafety, TheFenceBrakesAnExcitationThatLeavesItAndNothingIsRecord
   std::size_t zeros = 0;
   for (std::size_t i = last_move + 1; i < disable; ++i) zeros += ev[i].kind == Event::kCommand;
   EXPECT_GE(zeros, 2u * 9u);
+  // ... and the stop once at rest: well before the plan's end (8 s of it left at the crossing).
+  EXPECT_LE(zeros, 2u * 15u);
 }
 
 // The default fence on arcos is the plan's footprint grown by 1 m: the plan above drives to
