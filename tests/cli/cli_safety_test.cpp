@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <fstream>
 #include <mutex>
 #include <regex>
 #include <string>
@@ -254,6 +255,56 @@ TEST(CliSafety, TheRehearsalAsksBeforeTheRealRobotIsConnected) {
   EXPECT_NE(yes.output.find("rehearsal on the simulated Pioneer"), std::string::npos) << yes.output;
   EXPECT_EQ(served.server.status(0).clients, 1u);
   EXPECT_TRUE(fs::exists(tmp / "yes/log.csv"));
+}
+
+// `excite` on the same robot: a turn in place held for 100 s (no floor needed), written to `dir`.
+fs::path long_turn(const fs::path& dir) {
+  fs::create_directories(dir);
+  const fs::path p = dir / "turn.yaml";
+  std::ofstream(p) << "name: turn\nperiod: 0.1\nsegments:\n"
+                      "  - {type: step, w: 0.5, hold: 100, rest: 1}\n";
+  return p;
+}
+
+// Ctrl-C during an excitation: the stop sent (CLOSE after RVEL 0), exit 130, nothing recorded.
+TEST(CliSafety, CtrlCStopsAnExcitationAndNothingIsRecorded) {
+  ServedRamp served;
+  const TempDir tmp("tracklab_cli_safety");
+  const fs::path out = tmp / "excite";
+  Process run({TRACKLAB_EXE, "excite", "--backend", "arcos", "--connect",
+               "127.0.0.1:" + std::to_string(served.port), "--plan",
+               long_turn(tmp / "plan").string(), "--out", out.string()});
+  ASSERT_TRUE(wait_until([&] { return served.robot.target().w > 0.05; }, 60s))
+      << run.output() << served.all();
+  const int rc = run.signal_and_wait(SIGINT, 30s);
+  EXPECT_FALSE(run.killed_by_signal()) << run.output();
+  EXPECT_EQ(rc, 130) << run.output();
+  EXPECT_TRUE(wait_until([&] { return served.logged("client sent CLOSE"); }, 5s)) << served.all();
+  EXPECT_EQ(served.robot.target().w, 0);
+  EXPECT_FALSE(served.robot.enabled());
+  EXPECT_NE(run.output().find("the robot was stopped"), std::string::npos) << run.output();
+  EXPECT_FALSE(fs::exists(out / "excite.csv"));
+}
+
+// On a terminal a key stops an excitation as Ctrl-C does, and excite says so when it starts.
+TEST(CliSafety, AKeyOnTheTerminalStopsAnExcitation) {
+  ServedRamp served;
+  const TempDir tmp("tracklab_cli_safety");
+  const fs::path out = tmp / "excite";
+  PtyRun run({"excite", "--backend", "arcos", "--connect",
+              "127.0.0.1:" + std::to_string(served.port), "--plan",
+              long_turn(tmp / "plan").string(), "--out", out.string()});
+  ASSERT_TRUE(wait_until([&] { return served.robot.target().w > 0.05; }, 60s))
+      << run.screen() << served.all();
+  EXPECT_TRUE(run.seen("any key stops the robot")) << run.screen();
+  run.type("q");
+  EXPECT_EQ(run.wait(30s), 130) << "the key did not stop the excitation:\n" << run.screen();
+  EXPECT_TRUE(wait_until([&] { return served.logged("client sent CLOSE"); }, 5s)) << served.all();
+  EXPECT_EQ(served.robot.target().w, 0);
+  EXPECT_FALSE(served.robot.enabled());
+  EXPECT_FALSE(fs::exists(out / "excite.csv"));
+  const termios after = run.terminal();
+  EXPECT_NE(after.c_lflag & ICANON, 0u) << "line editing not restored";
 }
 
 // A controller error mid-run on the ARCOS backend: the robot is stopped by the client (CLOSE
