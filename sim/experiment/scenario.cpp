@@ -1,6 +1,7 @@
 #include "sim/experiment/scenario.hpp"
 
 #include "sim/core/data_path.hpp"
+#include "sim/core/edit_distance.hpp"
 #include "sim/core/format.hpp"
 #include "sim/core/yaml_keys.hpp"
 
@@ -218,22 +219,6 @@ fs::path resolve_path(const std::string& value, const std::string& key, const st
     looked += (looked.empty() ? "" : ", ") + fs::absolute(c).lexically_normal().string();
   }
   fail(origin, key, "file not found: '" + value + "' (looked for " + looked + ")");
-}
-
-// Levenshtein distance, for "did you mean" on a misspelt key.
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diag = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
-      diag = up;
-    }
-  }
-  return row[b.size()];
 }
 
 // " (did you mean X?)" for the nearest known key within a third of its length, else "".
