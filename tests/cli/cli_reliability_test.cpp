@@ -202,6 +202,10 @@ class CrashingRuns : public ::testing::Test {
                                         " --grid controller.mode=" + modes +
                                         " --set controller.x=0.2 --set duration=1 --no-plots " +
                                         more + " --out " + out.string(),
+                                    // Under AddressSanitizer a segfault is ASan's report and exit
+                                    // code 1; handle_segv=0 leaves it the signal a user's build
+                                    // sees (other builds ignore ASAN_OPTIONS).
+                                    "ASAN_OPTIONS=handle_segv=0:${ASAN_OPTIONS:-} "
                                     "timeout -s KILL 120 ");
   }
   TempDir tmp_{"tracklab_reliab_sweep"};

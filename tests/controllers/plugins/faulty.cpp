@@ -11,6 +11,12 @@
 
 namespace {
 
+// A genuine invalid write, with no UndefinedBehaviorSanitizer check before it: under the
+// sanitizers UBSan would report the null pointer and exit 1 instead of the segfault under test.
+__attribute__((no_sanitize("undefined"))) void write_through_null() {
+  *static_cast<volatile int*>(nullptr) = 1;
+}
+
 enum Mode {
   kOk,
   kThrow,
@@ -79,7 +85,7 @@ int compute(void* self, const tl_controller_input* in, tl_controller_output* out
       out->v_cmd = f->x;
       return 0;
     case kSegv:
-      *static_cast<volatile int*>(nullptr) = 1;
+      write_through_null();
       return 0;
     case kExit0:
       _exit(0);
