@@ -24,38 +24,6 @@ constexpr std::string_view kCsvPrefix = "csv:";
 constexpr const char* kDefaultUrdf = "robots/pioneer3dx/pioneer3dx.urdf";
 constexpr const char* kDefaultProfile = "robots/pioneer3dx/profile.yaml";
 
-constexpr auto kLeaves = std::to_array<std::string_view>({"robot.urdf",
-                                                          "robot.profile",
-                                                          "robot.mass_scale",
-                                                          "robot.inertia_scale",
-                                                          "robot.wheel_radius_scale",
-                                                          "robot.payload.mass",
-                                                          "robot.payload.x",
-                                                          "robot.payload.y",
-                                                          "robot.payload.z",
-                                                          "world.floor_friction",
-                                                          "world.map",
-                                                          "world.map_wall_height",
-                                                          "world.map_post_size",
-                                                          "trajectory.name",
-                                                          "controller.name",
-                                                          "T",
-                                                          "duration",
-                                                          "pose_source",
-                                                          "initial_offset.x",
-                                                          "initial_offset.y",
-                                                          "initial_offset.theta",
-                                                          "backend",
-                                                          "model.accel_limits",
-                                                          "model.report",
-                                                          "model.quantise",
-                                                          "model.odometry_noise",
-                                                          "model.seed",
-                                                          "model.step",
-                                                          "limits.max_v",
-                                                          "limits.max_w",
-                                                          "limits.max_accel",
-                                                          "limits.max_alpha"});
 constexpr auto kSections = std::to_array<std::string_view>(
     {"robot", "robot.payload", "robot.motor", "robot.firmware", "robot.models",
      "robot.models.linear", "robot.models.angular", "robot.physics", "world", "trajectory",
@@ -221,20 +189,159 @@ fs::path resolve_path(const std::string& value, const std::string& key, const st
   fail(origin, key, "file not found: '" + value + "' (looked for " + looked + ")");
 }
 
+// One scalar key of the scenario: its dotted path, how a value is read into the Scenario and
+// written back, and when it is written. The one list that loading, to_yaml, equality, the robot
+// variation check and the unknown-key messages all read; the keys that are lists or open-ended
+// (world.obstacles, robot.<section>.<key>, controller.<param>, trajectory.<param>) are handled
+// beside it.
+struct Key {
+  std::string_view path;
+  void (*read)(Scenario&, const Entry&, const Context&);  // null: read before the others
+  std::string (*write)(const Scenario&);
+  bool (*shown)(const Scenario&) = nullptr;  // null: always written
+  bool variation = false;                    // a robot.* key that changes the robot itself
+};
+
+#define TRACKLAB_READ(...) \
+  [](Scenario& s, const Entry& e, [[maybe_unused]] const Context& ctx) { __VA_ARGS__; }
+#define TRACKLAB_WRITE(...) [](const Scenario& s) -> std::string { return __VA_ARGS__; }
+#define TRACKLAB_NUMBER(member) TRACKLAB_WRITE(format_number(s.member))
+#define TRACKLAB_FLAG(member) TRACKLAB_WRITE(s.member ? "true" : "false")
+
+bool has_map(const Scenario& s) {
+  return !s.world.map.empty();
+}
+// The model plant's switches are written where they matter: on its runs, or wherever one was set.
+bool model_shown(const Scenario& s) {
+  return s.backend == "model" || !(s.model == ModelOptions{});
+}
+// A cap that is not set is no cap: nothing to write.
+#define TRACKLAB_CAP(key, member)                                                           \
+  Key {                                                                                     \
+    "limits." key, TRACKLAB_READ(s.limits.member = parse_positive(e)),                      \
+        TRACKLAB_NUMBER(limits.member),                                                     \
+        [](const Scenario& s) { return static_cast<bool>(std::isfinite(s.limits.member)); } \
+  }
+
+const std::vector<Key>& scenario_keys() {
+  static const std::vector<Key> keys = {
+      {"robot.urdf",
+       TRACKLAB_READ(s.robot.urdf = resolve_path(e.value, e.key, e.origin, e.from_set, ctx)),
+       TRACKLAB_WRITE(s.robot.urdf.string())},
+      {"robot.profile",
+       TRACKLAB_READ(s.robot.profile = resolve_path(e.value, e.key, e.origin, e.from_set, ctx)),
+       TRACKLAB_WRITE(s.robot.profile.string())},
+      {"robot.mass_scale", TRACKLAB_READ(s.robot.mass_scale = parse_within(e, 0, 100, "", true)),
+       TRACKLAB_NUMBER(robot.mass_scale), nullptr, true},
+      {"robot.inertia_scale",
+       TRACKLAB_READ(s.robot.inertia_scale = parse_within(e, 0, 100, "", true)),
+       TRACKLAB_NUMBER(robot.inertia_scale), nullptr, true},
+      {"robot.wheel_radius_scale",
+       TRACKLAB_READ(s.robot.wheel_radius_scale = parse_within(e, 0, 100, "", true)),
+       TRACKLAB_NUMBER(robot.wheel_radius_scale), nullptr, true},
+      {"robot.payload.mass", TRACKLAB_READ(s.robot.payload.mass = parse_within(e, 0, 1000, " kg")),
+       TRACKLAB_NUMBER(robot.payload.mass), nullptr, true},
+      {"robot.payload.x", TRACKLAB_READ(s.robot.payload.x = parse_within(e, -10, 10, " m")),
+       TRACKLAB_NUMBER(robot.payload.x), nullptr, true},
+      {"robot.payload.y", TRACKLAB_READ(s.robot.payload.y = parse_within(e, -10, 10, " m")),
+       TRACKLAB_NUMBER(robot.payload.y), nullptr, true},
+      {"robot.payload.z", TRACKLAB_READ(s.robot.payload.z = parse_within(e, -10, 10, " m")),
+       TRACKLAB_NUMBER(robot.payload.z), nullptr, true},
+      {"world.floor_friction", TRACKLAB_READ(s.world.floor_friction = parse_within(e, 0, 100, "")),
+       TRACKLAB_NUMBER(world.floor_friction)},
+      {"world.map",
+       TRACKLAB_READ(s.world.map = resolve_path(e.value, e.key, e.origin, e.from_set, ctx)),
+       TRACKLAB_WRITE(s.world.map.string()), has_map},
+      {"world.map_wall_height",
+       TRACKLAB_READ(s.world.map_options.wall_height = s.world.map_options.post_height =
+                         parse_positive(e)),
+       TRACKLAB_NUMBER(world.map_options.wall_height), has_map},
+      {"world.map_post_size", TRACKLAB_READ(s.world.map_options.post_size = parse_positive(e)),
+       TRACKLAB_NUMBER(world.map_options.post_size), has_map},
+      {"trajectory.name", nullptr, TRACKLAB_WRITE(s.trajectory.name)},
+      {"controller.name",
+       TRACKLAB_READ(if (e.value.empty())
+                         fail(e, "expected a controller name or a path to a plugin");
+                     // A path names a plugin file; anything else a built-in or installed plugin.
+                     s.controller.name =
+                         e.value.find('/') != std::string::npos || e.value.ends_with(".so")
+                             ? resolve_path(e.value, e.key, e.origin, e.from_set, ctx).string()
+                             : e.value),
+       TRACKLAB_WRITE(s.controller.name)},
+      {"T", TRACKLAB_READ(s.T = parse_within(e, 0, 60, " s", true)), TRACKLAB_NUMBER(T)},
+      {"duration", TRACKLAB_READ(s.duration = parse_within(e, 0, 1e6, " s", true)),
+       TRACKLAB_NUMBER(duration)},
+      {"pose_source",
+       TRACKLAB_READ(if (e.value == "odometry") s.pose_source = PoseSource::odometry;
+                     else if (e.value == "truth") s.pose_source = PoseSource::truth;
+                     else fail(e, "expected odometry or truth, got '" + e.value + "'")),
+       TRACKLAB_WRITE(to_string(s.pose_source))},
+      {"initial_offset.x", TRACKLAB_READ(s.initial_offset.x = parse_within(e, -1e4, 1e4, " m")),
+       TRACKLAB_NUMBER(initial_offset.x)},
+      {"initial_offset.y", TRACKLAB_READ(s.initial_offset.y = parse_within(e, -1e4, 1e4, " m")),
+       TRACKLAB_NUMBER(initial_offset.y)},
+      {"initial_offset.theta",
+       TRACKLAB_READ(s.initial_offset.theta = parse_within(e, -100, 100, " rad")),
+       TRACKLAB_NUMBER(initial_offset.theta)},
+      {"backend",
+       TRACKLAB_READ(if (e.value.empty()) fail(e, "expected a backend name such as sim");
+                     s.backend = e.value),
+       TRACKLAB_WRITE(s.backend)},
+      {"model.accel_limits", TRACKLAB_READ(s.model.accel_limits = parse_bool(e)),
+       TRACKLAB_FLAG(model.accel_limits), model_shown},
+      {"model.report", TRACKLAB_READ(s.model.report = parse_bool(e)), TRACKLAB_FLAG(model.report),
+       model_shown},
+      {"model.quantise", TRACKLAB_READ(s.model.quantise = parse_bool(e)),
+       TRACKLAB_FLAG(model.quantise), model_shown},
+      {"model.odometry_noise",
+       TRACKLAB_READ(s.model.odometry_noise = parse_number(e); if (s.model.odometry_noise < 0)
+                         fail(e, "expected a number >= 0, got '" + e.value + "'")),
+       TRACKLAB_NUMBER(model.odometry_noise), model_shown},
+      {"model.seed",
+       TRACKLAB_READ(const double seed = parse_number(e);
+                     if (seed < 0 || seed != std::floor(seed) || seed > 9007199254740992.0)
+                         fail(e, "expected a whole number >= 0, got '" + e.value + "'");
+                     s.model.seed = static_cast<std::uint64_t>(seed)),
+       TRACKLAB_WRITE(std::to_string(s.model.seed)), model_shown},
+      {"model.step", TRACKLAB_READ(s.model.step = parse_positive(e)), TRACKLAB_NUMBER(model.step),
+       model_shown},
+      TRACKLAB_CAP("max_v", v_max),
+      TRACKLAB_CAP("max_w", w_max),
+      TRACKLAB_CAP("max_accel", accel),
+      TRACKLAB_CAP("max_alpha", alpha),
+  };
+  return keys;
+}
+
+#undef TRACKLAB_CAP
+#undef TRACKLAB_FLAG
+#undef TRACKLAB_NUMBER
+#undef TRACKLAB_WRITE
+#undef TRACKLAB_READ
+
+const Key* find_key(std::string_view path) {
+  for (const Key& k : scenario_keys())
+    if (k.path == path) return &k;
+  return nullptr;
+}
+
 // " (did you mean X?)" for the nearest known key within a third of its length, else "".
 std::string nearest(std::string_view key, const std::vector<std::string>& known) {
   std::string best;
   std::size_t best_d = key.size() / 3 + 1;
   for (const std::string& k : known)
-    if (std::size_t d = edit_distance(key, k); d < best_d) best_d = d, best = k;
+    if (std::size_t d = edit_distance(key, k); d == 0)
+      return "";  // a known key: nothing to suggest
+    else if (d < best_d)
+      best_d = d, best = k;
   return best.empty() ? "" : " (did you mean " + best + "?)";
 }
 
 // Every robot.* key a scenario may hold, for suggestions.
 std::vector<std::string> robot_keys() {
   std::vector<std::string> out;
-  for (std::string_view leaf : kLeaves)
-    if (leaf.starts_with("robot.")) out.emplace_back(leaf);
+  for (const Key& k : scenario_keys())
+    if (k.path.starts_with("robot.")) out.emplace_back(k.path);
   for (const std::string& k : profile_number_keys()) out.push_back("robot." + k);
   return out;
 }
@@ -251,28 +358,13 @@ std::string Scenario::origin(const std::string& key) const {
 }
 
 bool operator==(const Scenario& a, const Scenario& b) {
-  auto same_pose = [](const Pose2& p, const Pose2& q) {
-    return p.x == q.x && p.y == q.y && p.theta == q.theta;
-  };
-  const auto& ra = a.robot;
-  const auto& rb = b.robot;
-  const bool same_robot = ra.profile_overrides == rb.profile_overrides &&
-                          ra.mass_scale == rb.mass_scale && ra.inertia_scale == rb.inertia_scale &&
-                          ra.payload.mass == rb.payload.mass && ra.payload.x == rb.payload.x &&
-                          ra.payload.y == rb.payload.y && ra.payload.z == rb.payload.z &&
-                          ra.wheel_radius_scale == rb.wheel_radius_scale;
-  return same_robot && a.robot.urdf == b.robot.urdf && a.robot.profile == b.robot.profile &&
-         a.world.floor_friction == b.world.floor_friction &&
-         a.world.obstacles == b.world.obstacles && a.world.map == b.world.map &&
-         a.world.map_options.wall_height == b.world.map_options.wall_height &&
-         a.world.map_options.post_size == b.world.map_options.post_size &&
-         a.trajectory.name == b.trajectory.name && a.trajectory.params == b.trajectory.params &&
-         a.controller.name == b.controller.name && a.controller.params == b.controller.params &&
-         a.T == b.T && a.duration == b.duration && a.pose_source == b.pose_source &&
-         same_pose(a.initial_offset, b.initial_offset) && a.backend == b.backend &&
-         a.model == b.model && a.limits.v_max == b.limits.v_max &&
-         a.limits.w_max == b.limits.w_max && a.limits.accel == b.limits.accel &&
-         a.limits.alpha == b.limits.alpha;
+  // Every table key written as to_yaml writes it: numbers in shortest round-trip form, so equal
+  // text is an equal value.
+  for (const Key& k : scenario_keys())
+    if (k.write(a) != k.write(b)) return false;
+  return a.robot.profile_overrides == b.robot.profile_overrides &&
+         a.world.obstacles == b.world.obstacles && a.trajectory.params == b.trajectory.params &&
+         a.controller.params == b.controller.params;
 }
 
 std::vector<Obstacle> world_obstacles(const Scenario& s) {
@@ -300,17 +392,18 @@ RobotProfile load_robot_profile(const Scenario& s) {
 
 std::vector<std::string> robot_variation_keys(const Scenario& s) {
   std::vector<std::string> keys;
-  const Scenario::Robot& r = s.robot;
-  for (const auto& [path, value] : r.profile_overrides) keys.push_back("robot." + path);
-  if (r.mass_scale != 1) keys.push_back("robot.mass_scale");
-  if (r.inertia_scale != 1) keys.push_back("robot.inertia_scale");
-  if (r.wheel_radius_scale != 1) keys.push_back("robot.wheel_radius_scale");
-  if (r.payload.mass != 0) keys.push_back("robot.payload.mass");
-  if (r.payload.x != 0) keys.push_back("robot.payload.x");
-  if (r.payload.y != 0) keys.push_back("robot.payload.y");
-  if (r.payload.z != 0) keys.push_back("robot.payload.z");
+  for (const auto& [path, value] : s.robot.profile_overrides) keys.push_back("robot." + path);
+  static const Scenario nominal;
+  for (const Key& k : scenario_keys())
+    if (k.variation && k.write(s) != k.write(nominal)) keys.emplace_back(k.path);
   std::sort(keys.begin(), keys.end());
   return keys;
+}
+
+std::vector<std::string> scenario_key_paths() {
+  std::vector<std::string> out;
+  for (const Key& k : scenario_keys()) out.emplace_back(k.path);
+  return out;
 }
 
 const char* to_string(PoseSource source) {
@@ -361,28 +454,13 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
   for (const Entry& e : entries) {
     s.origins[e.key] = e.origin;
     const std::string& k = e.key;
-    if (k == "trajectory.name") continue;
+    if (k == "trajectory.name") continue;        // read first: it decides the trajectory's keys
     if (k.starts_with("provenance.")) continue;  // what made a run.yaml: recorded, not a setting
-    if (k == "robot.urdf") {
-      s.robot.urdf = resolve_path(e.value, k, e.origin, e.from_set, ctx);
-      urdf_entry = &e;
-    } else if (k == "robot.profile") {
-      s.robot.profile = resolve_path(e.value, k, e.origin, e.from_set, ctx);
-      profile_entry = &e;
-    } else if (k == "robot.mass_scale") {
-      s.robot.mass_scale = parse_within(e, 0, 100, "", true);
-    } else if (k == "robot.inertia_scale") {
-      s.robot.inertia_scale = parse_within(e, 0, 100, "", true);
-    } else if (k == "robot.wheel_radius_scale") {
-      s.robot.wheel_radius_scale = parse_within(e, 0, 100, "", true);
-    } else if (k == "robot.payload.mass") {
-      s.robot.payload.mass = parse_within(e, 0, 1000, " kg");
-    } else if (k == "robot.payload.x") {
-      s.robot.payload.x = parse_within(e, -10, 10, " m");
-    } else if (k == "robot.payload.y") {
-      s.robot.payload.y = parse_within(e, -10, 10, " m");
-    } else if (k == "robot.payload.z") {
-      s.robot.payload.z = parse_within(e, -10, 10, " m");
+    if (const Key* key = find_key(k)) {
+      key->read(s, e, ctx);
+      if (k == "robot.urdf") urdf_entry = &e;
+      if (k == "robot.profile") profile_entry = &e;
+      if (k == "duration") have_duration = true;
     } else if (std::any_of(kProfileSections.begin(), kProfileSections.end(),
                            [&](std::string_view p) { return k.starts_with(p); })) {
       s.robot.profile_overrides[k.substr(std::string_view("robot.").size())] = parse_number(e);
@@ -392,14 +470,6 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
            "robot.profile is the profile file; set a profile key as robot.SECTION.KEY (e.g. "
            "robot." +
                k.substr(std::string_view("robot.profile.").size()) + ")");
-    } else if (k == "world.floor_friction") {
-      s.world.floor_friction = parse_within(e, 0, 100, "");
-    } else if (k == "world.map") {
-      s.world.map = resolve_path(e.value, k, e.origin, e.from_set, ctx);
-    } else if (k == "world.map_wall_height") {
-      s.world.map_options.wall_height = s.world.map_options.post_height = parse_positive(e);
-    } else if (k == "world.map_post_size") {
-      s.world.map_options.post_size = parse_positive(e);
     } else if (k == "world.obstacles") {
       fail(e,
            "expected a list of obstacles, e.g. [{shape: box, x: 2, y: 0, length: 0.5, "
@@ -421,57 +491,6 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
              "unknown obstacle field (expected shape, x, y, yaw, length, width, radius, "
              "height)");
       obstacle_entries[std::stoi(index)][field] = &e;
-    } else if (k == "controller.name") {
-      if (e.value.empty()) fail(e, "expected a controller name or a path to a plugin");
-      if (e.value.find('/') != std::string::npos || e.value.ends_with(".so"))
-        s.controller.name = resolve_path(e.value, k, e.origin, e.from_set, ctx).string();
-      else
-        s.controller.name = e.value;
-    } else if (k == "T") {
-      s.T = parse_within(e, 0, 60, " s", true);
-    } else if (k == "duration") {
-      s.duration = parse_within(e, 0, 1e6, " s", true);
-      have_duration = true;
-    } else if (k == "pose_source") {
-      if (e.value == "odometry")
-        s.pose_source = PoseSource::odometry;
-      else if (e.value == "truth")
-        s.pose_source = PoseSource::truth;
-      else
-        fail(e, "expected odometry or truth, got '" + e.value + "'");
-    } else if (k == "initial_offset.x") {
-      s.initial_offset.x = parse_within(e, -1e4, 1e4, " m");
-    } else if (k == "initial_offset.y") {
-      s.initial_offset.y = parse_within(e, -1e4, 1e4, " m");
-    } else if (k == "initial_offset.theta") {
-      s.initial_offset.theta = parse_within(e, -100, 100, " rad");
-    } else if (k == "backend") {
-      if (e.value.empty()) fail(e, "expected a backend name such as sim");
-      s.backend = e.value;
-    } else if (k == "model.accel_limits") {
-      s.model.accel_limits = parse_bool(e);
-    } else if (k == "model.report") {
-      s.model.report = parse_bool(e);
-    } else if (k == "model.quantise") {
-      s.model.quantise = parse_bool(e);
-    } else if (k == "model.odometry_noise") {
-      s.model.odometry_noise = parse_number(e);
-      if (s.model.odometry_noise < 0) fail(e, "expected a number >= 0, got '" + e.value + "'");
-    } else if (k == "model.seed") {
-      const double seed = parse_number(e);
-      if (seed < 0 || seed != std::floor(seed) || seed > 9007199254740992.0)
-        fail(e, "expected a whole number >= 0, got '" + e.value + "'");
-      s.model.seed = static_cast<std::uint64_t>(seed);
-    } else if (k == "model.step") {
-      s.model.step = parse_positive(e);
-    } else if (k == "limits.max_v") {
-      s.limits.v_max = parse_positive(e);
-    } else if (k == "limits.max_w") {
-      s.limits.w_max = parse_positive(e);
-    } else if (k == "limits.max_accel") {
-      s.limits.accel = parse_positive(e);
-    } else if (k == "limits.max_alpha") {
-      s.limits.alpha = parse_positive(e);
     } else if (k.starts_with("controller.")) {
       std::string param = k.substr(std::string_view("controller.").size());
       if (param.find('.') != std::string::npos)
@@ -491,9 +510,9 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
     } else if (contains(kSections, k)) {
       fail(e, "expected a map of keys, got the value '" + e.value + "'");
     } else {
-      for (std::string_view leaf : kLeaves)
-        if (k.starts_with(std::string(leaf) + "."))
-          fail(e.origin, std::string(leaf), "expected a value, got a map");
+      for (const Key& leaf : scenario_keys())
+        if (k.starts_with(std::string(leaf.path) + "."))
+          fail(e.origin, std::string(leaf.path), "expected a value, got a map");
       if (k.starts_with("robot."))
         fail(e, "unknown key" + nearest(k, robot_keys()) +
                     " (robot keys: robot.urdf, robot.profile, robot.mass_scale, "
@@ -501,7 +520,8 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
                     "robot.motor.<key>, robot.firmware.<key>, robot.models.{linear,angular}.<key>, "
                     "robot.physics.<key>)");
       std::string known;
-      for (std::string_view leaf : kLeaves) known += std::string(known.empty() ? "" : ", ") += leaf;
+      for (const Key& leaf : scenario_keys())
+        known += std::string(known.empty() ? "" : ", ") += leaf.path;
       fail(e, "unknown key (expected one of " + known +
                   ", robot.{motor,firmware,models}.<key>, controller.<param>, trajectory.<param>)");
     }
@@ -609,110 +629,63 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
 }
 
 std::string to_yaml(const Scenario& s) {
-  YAML::Emitter out;
-  auto num = [](double x) { return format_number(x); };
-  out << YAML::Comment("tracklab scenario, fully resolved: load it with --config to replay");
-  out << YAML::BeginMap;
-  out << YAML::Key << "robot" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "urdf" << YAML::Value << s.robot.urdf.string();
-  out << YAML::Key << "profile" << YAML::Value << s.robot.profile.string();
-  out << YAML::Key << "mass_scale" << YAML::Value << num(s.robot.mass_scale);
-  out << YAML::Key << "inertia_scale" << YAML::Value << num(s.robot.inertia_scale);
-  out << YAML::Key << "wheel_radius_scale" << YAML::Value << num(s.robot.wheel_radius_scale);
-  out << YAML::Key << "payload" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "mass" << YAML::Value << num(s.robot.payload.mass);
-  out << YAML::Key << "x" << YAML::Value << num(s.robot.payload.x);
-  out << YAML::Key << "y" << YAML::Value << num(s.robot.payload.y);
-  out << YAML::Key << "z" << YAML::Value << num(s.robot.payload.z);
-  out << YAML::EndMap;
-  // Profile overrides nested as they are spelt (motor:, firmware:, models: linear:); the map is
-  // sorted, so keys sharing a section are adjacent.
-  std::vector<std::string> open;  // the sections currently open
-  for (const auto& [path, value] : s.robot.profile_overrides) {
-    std::vector<std::string> parts = split(path, '.');
+  // Built as a node tree in the table's order (yaml-cpp keeps a map's insertion order), then the
+  // open-ended keys appended to their sections.
+  YAML::Node root(YAML::NodeType::Map);
+  auto section = [&](const std::vector<std::string>& parts) {
+    YAML::Node node = root;
+    for (const std::string& part : parts) {
+      YAML::Node child = node[part];
+      if (!child.IsMap()) child = YAML::Node(YAML::NodeType::Map);
+      node.reset(child);
+    }
+    return node;
+  };
+  auto put = [&](std::string_view path, const std::string& value) {
+    std::vector<std::string> parts = split(std::string(path), '.');
     const std::string leaf = parts.back();
     parts.pop_back();
-    std::size_t common = 0;
-    while (common < open.size() && common < parts.size() && open[common] == parts[common]) ++common;
-    for (std::size_t i = open.size(); i > common; --i) out << YAML::EndMap;
-    open.resize(common);
-    for (std::size_t i = common; i < parts.size(); ++i) {
-      out << YAML::Key << parts[i] << YAML::Value << YAML::BeginMap;
-      open.push_back(parts[i]);
-    }
-    out << YAML::Key << leaf << YAML::Value << num(value);
-  }
-  for (std::size_t i = 0; i < open.size(); ++i) out << YAML::EndMap;
-  out << YAML::EndMap;
-  out << YAML::Key << "world" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "floor_friction" << YAML::Value << num(s.world.floor_friction);
-  if (!s.world.map.empty()) {
-    out << YAML::Key << "map" << YAML::Value << s.world.map.string();
-    out << YAML::Key << "map_wall_height" << YAML::Value << num(s.world.map_options.wall_height);
-    out << YAML::Key << "map_post_size" << YAML::Value << num(s.world.map_options.post_size);
-  }
-  if (!s.world.obstacles.empty()) {
-    out << YAML::Key << "obstacles" << YAML::Value << YAML::BeginSeq;
-    for (const Obstacle& o : s.world.obstacles) {
-      const bool box = o.shape == Obstacle::Shape::Box;
-      out << YAML::Flow << YAML::BeginMap;
-      out << YAML::Key << "shape" << YAML::Value << (box ? "box" : "cylinder");
-      out << YAML::Key << "x" << YAML::Value << num(o.x);
-      out << YAML::Key << "y" << YAML::Value << num(o.y);
-      if (box) {
-        out << YAML::Key << "yaw" << YAML::Value << num(o.yaw);
-        out << YAML::Key << "length" << YAML::Value << num(o.length);
-        out << YAML::Key << "width" << YAML::Value << num(o.width);
-      } else {
-        out << YAML::Key << "radius" << YAML::Value << num(o.radius);
+    section(parts)[leaf] = value;
+  };
+  for (const Key& k : scenario_keys()) {
+    if (k.shown && !k.shown(s)) continue;
+    put(k.path, k.write(s));
+    // Profile overrides nested as they are spelt (motor:, firmware:, models: linear:), after the
+    // robot's own keys.
+    if (k.path == "robot.payload.z")
+      for (const auto& [path, value] : s.robot.profile_overrides)
+        put("robot." + path, format_number(value));
+    if (k.path == "world.map_post_size" || (k.path == "world.floor_friction" && !has_map(s)))
+      if (!s.world.obstacles.empty()) {
+        YAML::Node list(YAML::NodeType::Sequence);
+        for (const Obstacle& o : s.world.obstacles) {
+          const bool box = o.shape == Obstacle::Shape::Box;
+          YAML::Node item(YAML::NodeType::Map);
+          item.SetStyle(YAML::EmitterStyle::Flow);
+          item["shape"] = box ? "box" : "cylinder";
+          item["x"] = format_number(o.x);
+          item["y"] = format_number(o.y);
+          if (box) {
+            item["yaw"] = format_number(o.yaw);
+            item["length"] = format_number(o.length);
+            item["width"] = format_number(o.width);
+          } else {
+            item["radius"] = format_number(o.radius);
+          }
+          item["height"] = format_number(o.height);
+          list.push_back(item);
+        }
+        section({"world"})["obstacles"] = list;
       }
-      out << YAML::Key << "height" << YAML::Value << num(o.height);
-      out << YAML::EndMap;
-    }
-    out << YAML::EndSeq;
+    if (k.path == "trajectory.name")
+      for (const auto& [name, value] : s.trajectory.params)
+        section({"trajectory"})[name] = format_number(value);
+    if (k.path == "controller.name")
+      for (const auto& [name, value] : s.controller.params) section({"controller"})[name] = value;
   }
-  out << YAML::EndMap;
-  out << YAML::Key << "trajectory" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "name" << YAML::Value << s.trajectory.name;
-  for (const auto& [k, v] : s.trajectory.params) out << YAML::Key << k << YAML::Value << num(v);
-  out << YAML::EndMap;
-  out << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "name" << YAML::Value << s.controller.name;
-  for (const auto& [k, v] : s.controller.params) out << YAML::Key << k << YAML::Value << v;
-  out << YAML::EndMap;
-  out << YAML::Key << "T" << YAML::Value << num(s.T);
-  out << YAML::Key << "duration" << YAML::Value << num(s.duration);
-  out << YAML::Key << "pose_source" << YAML::Value << to_string(s.pose_source);
-  out << YAML::Key << "initial_offset" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "x" << YAML::Value << num(s.initial_offset.x);
-  out << YAML::Key << "y" << YAML::Value << num(s.initial_offset.y);
-  out << YAML::Key << "theta" << YAML::Value << num(s.initial_offset.theta);
-  out << YAML::EndMap;
-  out << YAML::Key << "backend" << YAML::Value << s.backend;
-  // The model plant's switches, where they matter: on its runs, or wherever one was set.
-  if (s.backend == "model" || !(s.model == ModelOptions{})) {
-    out << YAML::Key << "model" << YAML::Value << YAML::BeginMap;
-    out << YAML::Key << "accel_limits" << YAML::Value << (s.model.accel_limits ? "true" : "false");
-    out << YAML::Key << "report" << YAML::Value << (s.model.report ? "true" : "false");
-    out << YAML::Key << "quantise" << YAML::Value << (s.model.quantise ? "true" : "false");
-    out << YAML::Key << "odometry_noise" << YAML::Value << num(s.model.odometry_noise);
-    out << YAML::Key << "seed" << YAML::Value << std::to_string(s.model.seed);
-    out << YAML::Key << "step" << YAML::Value << num(s.model.step);
-    out << YAML::EndMap;
-  }
-  // The caps that were set (an unset one is no cap: nothing to write).
-  const std::pair<const char*, double> caps[] = {{"max_v", s.limits.v_max},
-                                                 {"max_w", s.limits.w_max},
-                                                 {"max_accel", s.limits.accel},
-                                                 {"max_alpha", s.limits.alpha}};
-  if (std::any_of(std::begin(caps), std::end(caps),
-                  [](auto& c) { return std::isfinite(c.second); })) {
-    out << YAML::Key << "limits" << YAML::Value << YAML::BeginMap;
-    for (const auto& [key, value] : caps)
-      if (std::isfinite(value)) out << YAML::Key << key << YAML::Value << num(value);
-    out << YAML::EndMap;
-  }
-  out << YAML::EndMap;
+  YAML::Emitter out;
+  out << YAML::Comment("tracklab scenario, fully resolved: load it with --config to replay");
+  out << root;
   if (!out.good()) throw std::runtime_error("scenario: cannot write YAML: " + out.GetLastError());
   return std::string(out.c_str()) + "\n";
 }

@@ -1,29 +1,10 @@
 // A run's scenario (worlds/*.yaml, run.yaml): robot, world, trajectory, controller and its
 // parameters, timing, which pose the controller sees, initial offset, backend. SI units.
 //
-// Keys (defaults in brackets):
-//   robot.urdf [robots/pioneer3dx/pioneer3dx.urdf]   robot.profile [robots/pioneer3dx/profile.yaml]
-//   robot.motor.<key>, robot.firmware.<key>, robot.models.linear.<key>, robot.models.angular.<key>
-//     [the profile's]: any numeric key of the profile file, same path and same checks
-//   robot.mass_scale [1], robot.inertia_scale [1] (every link; see physics BodyVariation)
-//   robot.payload.mass [0] kg, robot.payload.x, .y, .z [0] m in the root (axle-centre) frame
-//   robot.wheel_radius_scale [1]: true drive-wheel radius against the URDF's
-//   world.floor_friction [0.8]                        backend [sim]
-//   world.obstacles [none]: a list of {shape: box, x, y, yaw [0], length, width, height} and
-//     {shape: cylinder, x, y, radius, height} (m, rad; --set world.obstacles.0.x=2)
-//   world.map [none]: an ARIA 2D-Map file; its LINES become walls world.map_wall_height [0.5] m
-//     high, its DATA points posts world.map_post_size [0.05] m wide
-//   trajectory.name [square], trajectory.<param> (see sim/trajectory.hpp: size, speed)
-//   controller.name [lacr], controller.<param> (any name: the plugin host validates them)
-//   model.accel_limits, model.report, model.quantise [false], model.odometry_noise [0] sqrt(m),
-//     model.seed [1], model.step [0.01] s: the switches of --backend model
-//     (sim/robot/model_backend.hpp)
-//   limits.max_v, limits.max_w, limits.max_accel, limits.max_alpha [none]: caps on the command
-//     sent, m/s, rad/s, m/s^2, rad/s^2 (sim/experiment/safety.hpp), on every backend
-//   T [0.1] s            duration [one lap of the trajectory] s
-//   pose_source [odometry | truth]
-//   initial_offset.x, .y [0] m, .theta [0] rad: the robot's start pose relative to the first
-//     reference point and the reference's initial heading (x along that heading, y to its left)
+// Every key, its default, unit and range: docs/scenarios.md ("Every key"). Each scalar key is one
+// row of the table in scenario.cpp, which loading, to_yaml, equality, `--set`, sweep axes and
+// Python's Scenario.set all read; world.obstacles.N.*, robot.<section>.<key> (the profile's
+// numbers), controller.<param> and trajectory.<param> are handled beside it.
 // Relative paths (robot.urdf, robot.profile, csv:FILE, a controller given by path) resolve
 // against the scenario file's folder, then the repository root; a --set path first against the
 // working directory.
@@ -107,6 +88,9 @@ Scenario load_scenario(const std::filesystem::path& file,
 std::string to_yaml(const Scenario& scenario);
 
 const char* to_string(PoseSource source);
+
+// The scalar keys of the table, in the order to_yaml writes them.
+std::vector<std::string> scenario_key_paths();
 
 // Every obstacle of the scenario's world: world.obstacles, then world.map's walls and posts.
 // Throws like load_aria_map.

@@ -213,5 +213,43 @@ TEST(ShippedWorlds, PaperScenariosLoad) {
   EXPECT_EQ(ci.duration, 2 * std::numbers::pi * 4.0 / 0.3);
 }
 
+
+// The reference table in docs/scenarios.md names every key of the scenario's key table, so a key
+// added to the table without its documentation fails here.
+TEST(ScenarioKeys, EveryKeyIsInTheReference) {
+  std::ifstream in(std::string(TRACKLAB_SOURCE_DIR) + "/docs/scenarios.md");
+  ASSERT_TRUE(in) << "docs/scenarios.md";
+  const std::string doc((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::vector<std::string> keys = scenario_key_paths();
+  EXPECT_GE(keys.size(), 30u);
+  for (const std::string& key : keys)
+    EXPECT_NE(doc.find("`" + key + "`"), std::string::npos)
+        << key << " is not in docs/scenarios.md";
+}
+
+// Every key of the table survives to_yaml and load_scenario with a value away from its default,
+// and equality sees each one.
+TEST(ScenarioKeys, EveryKeyRoundTripsAndCounts) {
+  const Scenario base = load_scenario("", {"backend=model"});
+  const std::vector<std::string> set = {
+      "robot.mass_scale=1.5",  "robot.inertia_scale=0.5",  "robot.wheel_radius_scale=0.98",
+      "robot.payload.mass=2",  "robot.payload.x=0.1",      "robot.payload.y=-0.1",
+      "robot.payload.z=0.2",   "world.floor_friction=0.4", "T=0.05",
+      "duration=12",           "pose_source=truth",        "initial_offset.x=0.3",
+      "initial_offset.y=-0.2", "initial_offset.theta=0.1", "model.accel_limits=true",
+      "model.report=true",     "model.quantise=true",      "model.odometry_noise=0.01",
+      "model.seed=9",          "model.step=0.005",         "limits.max_v=0.4",
+      "limits.max_w=1.5",      "limits.max_accel=0.3",     "limits.max_alpha=2"};
+  test::TempDir dir;
+  for (const std::string& kv : set) {
+    std::vector<std::string> o = {"backend=model", kv};
+    const Scenario changed = load_scenario("", o);
+    EXPECT_FALSE(changed == base) << kv << " is not seen by equality";
+    const fs::path file = dir.path() / "run.yaml";
+    std::ofstream(file) << to_yaml(changed);
+    EXPECT_TRUE(load_scenario(file) == changed) << kv << " does not survive to_yaml";
+  }
+}
+
 }  // namespace
 }  // namespace tracklab
