@@ -132,7 +132,7 @@ py::dict run(const Scenario& scenario, const std::string& out, const std::string
     py::gil_scoped_release release;
     PreparedRun prepared = bad_input_is_value_error([&] {
       if ((!recording_options.video.empty() || !recording_options.snapshots.empty()) &&
-          scenario.backend != "sim")
+          !session::backend_kind(scenario.backend).world)
         throw std::runtime_error("video/snapshots: recording needs the simulated backend");
       return prepare_run(scenario, optional_path(models), backend_options, false, factory_for(pyc));
     });

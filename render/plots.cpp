@@ -23,21 +23,13 @@
 #include <stdexcept>
 
 #include "render/renderer.hpp"
+#include "sim/core/csv.hpp"
 #include "sim/core/yaml_keys.hpp"
 
 namespace tracklab::render {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream in(line);
-  while (std::getline(in, cell, ',')) out.push_back(cell);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
 
 std::string trim(const std::string& s) {
   const auto a = s.find_first_not_of(" \t\r");
@@ -298,12 +290,9 @@ std::string label_of(const RunLog& r, std::size_t i) {
 }  // namespace
 
 RunLog read_log_csv(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error(file.string() + ": cannot open: " + std::strerror(errno));
+  const CsvTable table = read_csv_table(file);
   const std::string where = file.string() + ":";
-  std::string line;
-  if (!std::getline(in, line)) throw std::runtime_error(where + "1: empty file, no header");
-  const auto header = split(line);
+  const std::vector<std::string>& header = table.header;
   std::map<std::string, std::size_t> column;
   for (std::size_t i = 0; i < header.size(); ++i) column[trim(header[i])] = i;
 
@@ -324,10 +313,9 @@ RunLog read_log_csv(const std::filesystem::path& file) {
     }
   }
   std::size_t number = 1;
-  while (std::getline(in, line)) {
-    ++number;
-    if (trim(line).empty()) continue;
-    const auto cells = split(line);
+  for (std::size_t row = 0; row < table.rows.size(); ++row) {
+    number = table.lines[row];
+    const std::vector<std::string>& cells = table.rows[row];
     if (cells.size() != header.size()) {
       throw std::runtime_error(where + std::to_string(number) + ": " +
                                std::to_string(cells.size()) + " fields, the header has " +

@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "sim/core/atomic_file.hpp"
+#include "sim/core/csv.hpp"
 
 namespace tracklab::session {
 namespace {
@@ -21,59 +22,6 @@ namespace fs = std::filesystem;
 
 [[noreturn]] void fail_errno(const fs::path& p, const char* what, int err) {
   throw std::runtime_error(p.string() + ": " + what + ": " + std::strerror(err));
-}
-
-enum class Parse { complete, torn, malformed };
-
-// Reads the RFC 4180 record starting at `pos` into `fields`; on success `pos` moves past its
-// "\n". Running out of text (outside or inside quotes) is a torn record, not an error: that is
-// what a kill in the middle of a write leaves.
-Parse parse_record(const std::string& s, std::size_t& pos, std::vector<std::string>& fields,
-                   std::string& error) {
-  fields.assign(1, "");
-  std::size_t i = pos;
-  bool at_field_start = true;
-  while (i < s.size()) {
-    const char c = s[i];
-    if (at_field_start && c == '"') {
-      ++i;
-      for (;;) {
-        if (i >= s.size()) return Parse::torn;
-        if (s[i] == '"') {
-          if (i + 1 < s.size() && s[i + 1] == '"') {
-            fields.back() += '"';
-            i += 2;
-            continue;
-          }
-          ++i;
-          break;
-        }
-        fields.back() += s[i++];
-      }
-      if (i >= s.size()) return Parse::torn;
-      if (s[i] != ',' && s[i] != '\n') {
-        error = "text after a closing quote";
-        return Parse::malformed;
-      }
-      at_field_start = false;
-      continue;
-    }
-    if (c == ',') {
-      fields.emplace_back();
-      at_field_start = true;
-    } else if (c == '\n') {
-      pos = i + 1;
-      return Parse::complete;
-    } else if (c == '"') {
-      error = "a quote inside an unquoted field";
-      return Parse::malformed;
-    } else {
-      fields.back() += c;
-      at_field_start = false;
-    }
-    ++i;
-  }
-  return Parse::torn;
 }
 
 bool parse_index(const std::string& s, std::size_t& out) {
@@ -106,25 +54,6 @@ bool write_all(int fd, std::string_view data, int& err) {
 
 }  // namespace
 
-std::string csv_field(std::string_view field) {
-  if (field.find_first_of(",\"\r\n") == std::string_view::npos) return std::string(field);
-  std::string out = "\"";
-  for (char c : field) {
-    if (c == '"') out += '"';
-    out += c;
-  }
-  return out + '"';
-}
-
-std::string csv_line(const std::vector<std::string>& fields) {
-  std::string line;
-  for (std::size_t i = 0; i < fields.size(); ++i) {
-    if (i > 0) line += ',';
-    line += csv_field(fields[i]);
-  }
-  return line + '\n';
-}
-
 RunsFile read_runs(const fs::path& path) {
   const std::string text = read_all(path);
   RunsFile file;
@@ -134,7 +63,7 @@ RunsFile read_runs(const fs::path& path) {
   const auto where = [&](std::size_t at_line) {
     return path.string() + ":" + std::to_string(at_line);
   };
-  if (parse_record(text, pos, fields, error) != Parse::complete)
+  if (read_csv_record(text, pos, fields, error) != CsvRecord::complete)
     throw std::runtime_error(where(1) + ": no complete header line");
   file.header = fields;
   file.header_line = text.substr(0, pos);
@@ -143,10 +72,10 @@ RunsFile read_runs(const fs::path& path) {
       static_cast<std::size_t>(std::count(file.header_line.begin(), file.header_line.end(), '\n'));
   while (pos < text.size()) {
     const std::size_t start = pos;
-    const Parse result = parse_record(text, pos, fields, error);
-    if (result == Parse::torn) break;
+    const CsvRecord result = read_csv_record(text, pos, fields, error);
+    if (result == CsvRecord::torn) break;
     std::size_t index = 0;
-    if (result == Parse::complete) {
+    if (result == CsvRecord::complete) {
       if (fields.size() != file.header.size())
         error = "row has " + std::to_string(fields.size()) + " fields, the header " +
                 std::to_string(file.header.size());
@@ -155,10 +84,10 @@ RunsFile read_runs(const fs::path& path) {
       else
         error.clear();
     }
-    if (result == Parse::malformed || !error.empty()) {
+    if (result == CsvRecord::malformed || !error.empty()) {
       // A bad last row is what a crash of the machine (not just the process) can leave.
       const std::size_t next = text.find('\n', start);
-      const bool last = result == Parse::complete
+      const bool last = result == CsvRecord::complete
                             ? pos >= text.size()
                             : next == std::string::npos || next + 1 >= text.size();
       if (last) break;

@@ -18,13 +18,9 @@
 #include <string_view>
 #include <vector>
 
+#include "sim/core/csv.hpp"
+
 namespace tracklab::session {
-
-// One field as CSV: quoted, inner quotes doubled, when it holds a comma, quote, CR or LF.
-std::string csv_field(std::string_view field);
-
-// The fields as one CSV line, "\n" included.
-std::string csv_line(const std::vector<std::string>& fields);
 
 // What a runs file holds up to its last complete row.
 struct RunsFile {

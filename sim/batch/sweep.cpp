@@ -1,5 +1,7 @@
 #include "sim/batch/sweep.hpp"
 
+#include "sim/session/backends.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -57,34 +59,6 @@ double parse_double(const std::string& s, const std::string& where) {
   if (end != s.c_str() + s.size())
     throw std::runtime_error(where + ": '" + s + "' is not a number");
   return v;
-}
-
-// One CSV record (a line of runs.csv, "\n" optional at its end) into fields, RFC 4180 quoting.
-std::vector<std::string> parse_csv_line(const std::string& line) {
-  std::vector<std::string> fields(1);
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        fields.back() += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        fields.back() += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      fields.emplace_back();
-    } else if (c == '\n' && i + 1 == line.size()) {
-      break;
-    } else {
-      fields.back() += c;
-    }
-  }
-  return fields;
 }
 
 std::string describe_point(const SweepPoint& p) {
@@ -161,7 +135,7 @@ std::vector<SweepRow> rows_of(const fs::path& file, const std::vector<SweepPoint
     if (index >= points.size())
       throw std::runtime_error(file.string() + ": run " + std::to_string(index) +
                                " is not a run of this sweep");
-    const auto f = parse_csv_line(line);
+    const auto f = csv_fields(line);
     if (f.size() != runs.header.size())
       throw std::runtime_error(file.string() + ": run " + std::to_string(index) + ": " +
                                std::to_string(f.size()) + " fields, the header has " +
@@ -196,8 +170,9 @@ std::map<std::size_t, std::string> check_points(const SweepSpec& spec,
     }
     try {
       const Scenario s = load_scenario(spec.config, o);
-      if (s.backend != "sim")
-        throw std::runtime_error("backend: a sweep runs on the simulator, not '" + s.backend + "'");
+      if (!session::backend_kind(s.backend).simulated)
+        throw std::runtime_error("backend: a sweep runs in simulation (sim or model), not '" +
+                                 s.backend + "'");
       auto it = plugins.find(s.controller.name);
       if (it == plugins.end())
         it = plugins.emplace(s.controller.name, Controller::load(s.controller.name)).first;
@@ -221,7 +196,7 @@ void check_resumed_rows(const fs::path& file, const std::map<std::size_t, std::s
     if (it == expected.end())
       throw std::invalid_argument("--resume: " + file.string() + ": run " + std::to_string(index) +
                                   " is not a run of this sweep");
-    const std::vector<std::string> f = parse_csv_line(line);
+    const std::vector<std::string> f = csv_fields(line);
     const std::string had = f.empty() ? std::string() : f.back();
     if (had != it->second)
       throw std::invalid_argument(

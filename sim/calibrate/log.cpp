@@ -7,7 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "sim/batch/runs_table.hpp"
+#include "sim/core/csv.hpp"
 #include "sim/core/format.hpp"
 #include "sim/core/yaml_keys.hpp"
 
@@ -78,53 +78,19 @@ void check_clock(const CommandLog& log) {
   }
 }
 
-// The rows of a CSV with a header, by column name; short or unparsable rows named by line.
-struct Table {
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-  std::vector<int> lines;
-  int column(const std::string& name) const {
-    for (std::size_t i = 0; i < header.size(); ++i)
-      if (header[i] == name) return static_cast<int>(i);
-    return -1;
-  }
-};
-
-Table read_table(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw std::runtime_error(file.string() + ": cannot open the log");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
-  Table t;
-  std::size_t pos = 0;
-  int line = 0;
-  while (pos < text.size()) {
-    const std::size_t nl = text.find('\n', pos);
-    ++line;
-    if (nl == std::string::npos) {
-      // A last line without its newline was cut off mid-write.
-      throw std::runtime_error(where(file, line) +
-                               ": the last row has no line end: the log is truncated");
-    }
-    std::string l = text.substr(pos, nl - pos);
-    pos = nl + 1;
-    if (!l.empty() && l.back() == '\r') l.pop_back();
-    if (t.header.empty()) {
-      t.header = split(l, ',');
-      if (t.header.empty()) throw std::runtime_error(where(file, line) + ": empty header");
-      continue;
-    }
-    if (l.empty()) continue;
-    std::vector<std::string> f = split(l, ',');
-    if (f.size() != t.header.size())
-      throw std::runtime_error(where(file, line) + ": " + std::to_string(f.size()) +
-                               " fields, expected " + std::to_string(t.header.size()) +
+// The rows of a log with a header; a truncated last row or a row of the wrong length is named by
+// its line.
+CsvTable read_table(const std::filesystem::path& file) {
+  CsvTable t = read_csv_table(file);
+  if (t.truncated)
+    throw std::runtime_error(where(file, t.lines.empty() ? 1 : static_cast<int>(t.lines.back())) +
+                             ": the last row has no line end: the log is truncated");
+  for (std::size_t i = 0; i < t.rows.size(); ++i)
+    if (t.rows[i].size() != t.header.size())
+      throw std::runtime_error(where(file, static_cast<int>(t.lines[i])) + ": " +
+                               std::to_string(t.rows[i].size()) + " fields, expected " +
+                               std::to_string(t.header.size()) +
                                " (the header's): a truncated or damaged row");
-    t.rows.push_back(std::move(f));
-    t.lines.push_back(line);
-  }
-  if (t.header.empty()) throw std::runtime_error(file.string() + ": empty log");
   return t;
 }
 
@@ -166,12 +132,12 @@ CommandLog read_excite(const std::filesystem::path& dir) {
   CommandLog log;
   log.file = dir / "excite.csv";
   read_identity(dir / "excite.yaml", log);
-  const Table t = read_table(log.file);
+  const CsvTable t = read_table(log.file);
   if (t.header != excite_columns())
     throw std::runtime_error(where(log.file, 1) + ": expected the header " + excite_csv_header());
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     const auto& f = t.rows[i];
-    const int line = t.lines[i];
+    const int line = static_cast<int>(t.lines[i]);
     auto num = [&](int c) { return parse_number(f[c], log.file, line, t.header[c]); };
     LogRow r;
     r.line = line;
@@ -198,7 +164,7 @@ CommandLog read_run_log(const std::filesystem::path& file) {
   CommandLog log;
   log.file = file;
   log.has_wheels = false;
-  const Table t = read_table(file);
+  const CsvTable t = read_table(file);
   const char* need[] = {"t", "x", "y", "theta", "v", "w", "v_cmd", "w_cmd"};
   int col[8];
   for (int i = 0; i < 8; ++i) {
@@ -211,7 +177,7 @@ CommandLog read_run_log(const std::filesystem::path& file) {
   const int vt = t.column("v_true"), wt = t.column("w_true");
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     const auto& f = t.rows[i];
-    const int line = t.lines[i];
+    const int line = static_cast<int>(t.lines[i]);
     auto num = [&](int c) { return parse_number(f[c], file, line, t.header[c]); };
     LogRow r;
     r.line = line;
@@ -261,7 +227,7 @@ std::string excite_csv(const CommandLog& log) {
     } else {
       f.insert(f.end(), 5, "");
     }
-    out += session::csv_line(f);
+    out += csv_line(f);
   }
   return out;
 }

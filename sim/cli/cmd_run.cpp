@@ -182,9 +182,10 @@ int run_command(const RunArgs& args) {
       a.scenario, [&] { return load_scenario(a.scenario.config, scenario_overrides(a.scenario)); });
   std::optional<std::filesystem::path> models;
   if (!a.models.empty()) models = a.models;
-  if ((!a.recording.video.empty() || !a.recording.snapshots.empty()) && scenario.backend != "sim")
+  const session::BackendKind& kind = session::backend_kind(scenario.backend);
+  if ((!a.recording.video.empty() || !a.recording.snapshots.empty()) && !kind.world)
     throw std::runtime_error("--video/--snapshot: recording needs the simulated backend");
-  if ((a.rehearse || a.yes) && scenario.backend != "arcos")
+  if ((a.rehearse || a.yes) && !kind.real_robot)
     throw std::runtime_error("--rehearse: a rehearsal is for --backend arcos (this run is " +
                              scenario.backend + ")");
   if (a.rehearse && a.backend_options.dry_run)
@@ -214,7 +215,7 @@ int run_command(const RunArgs& args) {
       naming_flags(a.scenario, [&] { return prepare_run(scenario, models, a.backend_options); });
   // A robot that outlives the process must be stoppable from another thread (last_words).
   GuardedBackend* guarded = nullptr;
-  if (run.scenario.backend == "arcos") {
+  if (kind.real_robot) {
     auto g = std::make_unique<GuardedBackend>(std::move(run.backend));
     guarded = g.get();
     run.backend = std::move(g);

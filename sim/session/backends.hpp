@@ -1,17 +1,39 @@
 // Backends by name: `sim` (the Bullet Pioneer), `model` (the paper's FOPDT plant) and `arcos` (a
-// real robot, or anything speaking ARCOS, over serial or TCP). The one place the app picks an
-// implementation of Backend.
+// real robot, or anything speaking ARCOS, over serial or TCP). The one registry of them: each
+// name with what it can do and its factory, so the rest of the program asks what a backend can do
+// rather than comparing its name.
 #pragma once
 
 #include <chrono>
 #include <memory>
 #include <mutex>
+#include <string>
+#include <vector>
 
 #include "sim/robot/profile.hpp"
 #include "sim/session/run_session.hpp"
 
 namespace tracklab::session {
 
+// A backend and what it can do.
+struct BackendKind {
+  const char* name;
+  const char* what;   // a line for help and errors
+  bool simulated;     // no robot to endanger: sweeps, tuning and side-by-side races run on it
+  bool ground_truth;  // the true pose is known (pose_source: truth, ISE against truth)
+  bool world;         // a Bullet world: obstacles, maps, videos and snapshots
+  bool real_robot;    // drives real motors: soft start, fence and --rehearse by default
+  std::unique_ptr<Backend> (*make)(const Scenario&, const Pose2& start, const BackendOptions&);
+};
+
+// Every backend, in the order help lists them.
+const std::vector<BackendKind>& backend_kinds();
+
+// The backend of that name; throws std::runtime_error "backend: unknown backend 'x' (expected
+// sim, model or arcos)" otherwise.
+const BackendKind& backend_kind(const std::string& name);
+
+// The scenario's backend, made by its kind's factory.
 std::unique_ptr<Backend> make_backend(const Scenario& scenario, const Pose2& start_pose,
                                       const BackendOptions& options);
 

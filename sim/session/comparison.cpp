@@ -7,6 +7,7 @@
 
 #include "sim/core/atomic_file.hpp"
 #include "sim/core/format.hpp"
+#include "sim/session/backends.hpp"
 #include "sim/session/run_notes.hpp"
 
 namespace tracklab::session {
@@ -87,7 +88,7 @@ Comparison run_comparison(const std::string& title, const Scenario& base,
   std::vector<PreparedRun> prepared;
   prepared.reserve(controllers.size());
   std::vector<fs::path> dirs;
-  if (base.backend != "sim" && base.backend != "model")
+  if (!backend_kind(base.backend).simulated)
     throw std::runtime_error(
         "backend: compare races its controllers side by side in simulation; "
         "run them one at a time on '" +

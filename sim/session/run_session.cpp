@@ -49,7 +49,7 @@ void fill_models(Scenario& s, const Controller& controller,
 // Checked against the connected robot before its motors are enabled.
 void configure_safety(PreparedRun& run, const SafetyOptions& o) {
   const Scenario& s = run.scenario;
-  const bool real = s.backend == "arcos";
+  const bool real = backend_kind(s.backend).real_robot;
   CommandLimits caps = s.limits;
   caps.soft_start = o.soft_start.value_or(real ? 1.0 : 0.0);
   check_limits(caps, run.backend->limits());
@@ -141,7 +141,7 @@ PreparedRun prepare_run(const Scenario& scenario, const std::optional<fs::path>&
 
   // What needs no robot is checked before one is connected (and its motors enabled).
   run.controller->resolve(s.controller.params);
-  if (s.pose_source == PoseSource::truth && s.backend != "sim" && s.backend != "model")
+  if (s.pose_source == PoseSource::truth && !backend_kind(s.backend).ground_truth)
     throw std::runtime_error("pose_source: truth needs the simulated backend; '" + s.backend +
                              "' has no ground truth");
   BackendOptions plant = backend_options;  // --models FILE is the model backend's plant too

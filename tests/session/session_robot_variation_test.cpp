@@ -47,5 +47,32 @@ TEST(SessionRobotVariation, ArcosRefusesRobotVariation) {
   }
 }
 
+// The registry's capabilities are what its backends do: a simulated kind's robot reports ground
+// truth exactly when the kind says so, and an unknown name lists the known ones.
+TEST(BackendRegistry, EachSimulatedKindHasTheGroundTruthItClaims) {
+  int simulated = 0;
+  for (const session::BackendKind& kind : session::backend_kinds()) {
+    EXPECT_EQ(&session::backend_kind(kind.name), &kind);
+    if (!kind.simulated) {
+      EXPECT_TRUE(kind.real_robot) << kind.name;  // neither simulated nor real: nothing runs
+      continue;
+    }
+    ++simulated;
+    const Scenario s = load_scenario("", {std::string("backend=") + kind.name});
+    const std::unique_ptr<Backend> b = session::make_backend(s, {}, {});
+    EXPECT_EQ(b->ground_truth() != nullptr, kind.ground_truth) << kind.name;
+  }
+  EXPECT_EQ(simulated, 2);  // sim and model
+  try {
+    session::backend_kind("simm");
+    FAIL() << "an unknown backend was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(
+        std::string(e.what()).find("unknown backend 'simm' (expected one of sim, model, arcos)"),
+        std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace tracklab
