@@ -8,7 +8,7 @@ pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET GLOBAL assimp)
 pkg_check_modules(LIBPNG REQUIRED IMPORTED_TARGET GLOBAL libpng)
 pkg_check_modules(LIBJPEG REQUIRED IMPORTED_TARGET GLOBAL libjpeg)  # --snapshot F.jpg
 
-add_library(tracklab_render STATIC camera.cpp jpeg.cpp plots.cpp renderer.cpp video.cpp)
+add_library(tracklab_render STATIC camera.cpp font.cpp image.cpp plots.cpp renderer.cpp video.cpp)
 target_include_directories(tracklab_render PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(tracklab_render
   PUBLIC Eigen3::Eigen

@@ -22,7 +22,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "render/renderer.hpp"
+#include "render/image.hpp"
 #include "sim/core/csv.hpp"
 #include "sim/core/yaml_keys.hpp"
 

@@ -4,9 +4,8 @@
 #include <GL/gl.h>
 #include <GL/glext.h>
 #include <GL/osmesa.h>
-#include <ft2build.h>
-#include FT_FREETYPE_H
-#include <png.h>
+
+#include "render/font.hpp"  // after GL_GLEXT_PROTOTYPES: it includes <GL/gl.h> too
 
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -136,130 +135,6 @@ Vertices load_mesh_file(const std::string& file) {
   if (v.empty()) throw std::runtime_error("mesh '" + file + "': has no triangles");
   return v;
 }
-
-// Decodes UTF-8 into code points; invalid bytes become U+FFFD.
-std::u32string utf8_decode(const std::string& s) {
-  std::u32string out;
-  for (std::size_t i = 0; i < s.size();) {
-    const unsigned char c = s[i];
-    int len = c < 0x80 ? 1 : (c >> 5) == 6 ? 2 : (c >> 4) == 14 ? 3 : (c >> 3) == 30 ? 4 : 0;
-    if (len == 0 || i + len > s.size()) {
-      out += U'\uFFFD';
-      ++i;
-      continue;
-    }
-    char32_t cp = len == 1 ? c : c & (0x7F >> len);
-    for (int k = 1; k < len; ++k) cp = (cp << 6) | (static_cast<unsigned char>(s[i + k]) & 0x3F);
-    out += cp;
-    i += len;
-  }
-  return out;
-}
-
-// FreeType glyphs rasterised on demand into one alpha texture.
-class Font {
- public:
-  Font(const std::string& file, int pixel_size) {
-    if (FT_Init_FreeType(&library_)) throw std::runtime_error("FreeType: cannot initialise");
-    if (FT_New_Face(library_, file.c_str(), 0, &face_)) {
-      FT_Done_FreeType(library_);
-      throw std::runtime_error("font '" + file + "': cannot load (fonts-dejavu-core installed?)");
-    }
-    FT_Set_Pixel_Sizes(face_, 0, FT_UInt(pixel_size));
-    ascender_ = int(face_->size->metrics.ascender >> 6);
-    line_height_ = int(face_->size->metrics.height >> 6);
-  }
-  ~Font() {
-    if (texture_) glDeleteTextures(1, &texture_);
-    FT_Done_Face(face_);
-    FT_Done_FreeType(library_);
-  }
-  int line_height() const { return line_height_; }
-  int ascender() const { return ascender_; }
-
-  int width(const std::string& text) {
-    int w = 0;
-    for (char32_t cp : utf8_decode(text)) w += glyph(cp).advance;
-    return w;
-  }
-
-  // Draws text with its top-left corner at (x, y) in pixel coordinates (y down).
-  void draw(const std::string& text, float x, float y, const Rgba& color) {
-    const auto cps = utf8_decode(text);
-    for (char32_t cp : cps) glyph(cp);  // fill the atlas before drawing with it
-    glEnable(GL_TEXTURE_2D);
-    glBindTexture(GL_TEXTURE_2D, texture_);
-    glColor4f(color[0], color[1], color[2], color[3]);
-    glBegin(GL_QUADS);
-    const float baseline = y + float(ascender_);
-    for (char32_t cp : cps) {
-      const Glyph& g = glyph(cp);
-      if (g.w > 0) {
-        const float x0 = x + float(g.left), y0 = baseline - float(g.top);
-        const float u0 = float(g.x) / kAtlas, v0 = float(g.y) / kAtlas;
-        const float u1 = float(g.x + g.w) / kAtlas, v1 = float(g.y + g.h) / kAtlas;
-        glTexCoord2f(u0, v0), glVertex2f(x0, y0);
-        glTexCoord2f(u1, v0), glVertex2f(x0 + float(g.w), y0);
-        glTexCoord2f(u1, v1), glVertex2f(x0 + float(g.w), y0 + float(g.h));
-        glTexCoord2f(u0, v1), glVertex2f(x0, y0 + float(g.h));
-      }
-      x += float(g.advance);
-    }
-    glEnd();
-    glDisable(GL_TEXTURE_2D);
-  }
-
- private:
-  static constexpr int kAtlas = 1024;
-  struct Glyph {
-    int x = 0, y = 0, w = 0, h = 0, left = 0, top = 0, advance = 0;
-  };
-
-  const Glyph& glyph(char32_t cp) {
-    if (auto it = glyphs_.find(cp); it != glyphs_.end()) return it->second;
-    if (!texture_) {
-      glGenTextures(1, &texture_);
-      glBindTexture(GL_TEXTURE_2D, texture_);
-      std::vector<std::uint8_t> zero(std::size_t(kAtlas) * kAtlas, 0);
-      glTexImage2D(GL_TEXTURE_2D, 0, GL_ALPHA, kAtlas, kAtlas, 0, GL_ALPHA, GL_UNSIGNED_BYTE,
-                   zero.data());
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-      glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE);
-    }
-    Glyph g;
-    FT_UInt index = FT_Get_Char_Index(face_, cp);
-    if (index == 0 && cp != U'?') return glyphs_[cp] = glyph(U'?');
-    if (FT_Load_Glyph(face_, index, FT_LOAD_RENDER) == 0) {
-      const FT_Bitmap& bm = face_->glyph->bitmap;
-      g.w = int(bm.width), g.h = int(bm.rows);
-      g.left = face_->glyph->bitmap_left, g.top = face_->glyph->bitmap_top;
-      g.advance = int(face_->glyph->advance.x >> 6);
-      if (pen_x_ + g.w + 1 > kAtlas) pen_x_ = 0, pen_y_ += row_h_ + 1, row_h_ = 0;
-      if (pen_y_ + g.h + 1 > kAtlas || g.w == 0 || g.h == 0) {
-        g.w = g.h = 0;  // blank glyph (space) or atlas full: advance only
-      } else {
-        g.x = pen_x_, g.y = pen_y_;
-        glBindTexture(GL_TEXTURE_2D, texture_);
-        glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-        glPixelStorei(GL_UNPACK_ROW_LENGTH, bm.pitch);
-        glTexSubImage2D(GL_TEXTURE_2D, 0, g.x, g.y, g.w, g.h, GL_ALPHA, GL_UNSIGNED_BYTE,
-                        bm.buffer);
-        glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
-        pen_x_ += g.w + 1;
-        row_h_ = std::max(row_h_, g.h);
-      }
-    }
-    return glyphs_[cp] = g;
-  }
-
-  FT_Library library_ = nullptr;
-  FT_Face face_ = nullptr;
-  GLuint texture_ = 0;
-  int ascender_ = 0, line_height_ = 0;
-  int pen_x_ = 0, pen_y_ = 0, row_h_ = 0;
-  std::unordered_map<char32_t, Glyph> glyphs_;
-};
 
 std::string fixed(double v, int decimals) {
   char buf[64];
@@ -645,53 +520,6 @@ std::string Renderer::gl_version() const {
   Impl::Current current(*impl_);
   const auto* v = reinterpret_cast<const char*>(glGetString(GL_VERSION));
   return v ? v : "";
-}
-
-void check_writable(const std::filesystem::path& file) {
-  std::error_code ec;
-  const bool existed = std::filesystem::exists(file, ec);
-  if (existed && std::filesystem::is_directory(file, ec)) {
-    throw std::runtime_error("cannot write '" + file.string() + "': it is a directory");
-  }
-  std::FILE* f = std::fopen(file.c_str(), "ab");
-  if (!f) {
-    throw std::runtime_error("cannot write '" + file.string() + "': " + std::strerror(errno));
-  }
-  std::fclose(f);
-  if (!existed) std::filesystem::remove(file, ec);
-}
-
-void write_png(const Image& image, const std::filesystem::path& file) {
-  png_image png;
-  std::memset(&png, 0, sizeof png);
-  png.version = PNG_IMAGE_VERSION;
-  png.width = png_uint_32(image.width);
-  png.height = png_uint_32(image.height);
-  png.format = PNG_FORMAT_RGBA;
-  if (!png_image_write_to_file(&png, file.c_str(), 0, image.rgba.data(), 0, nullptr)) {
-    const std::string why = png.message;
-    png_image_free(&png);
-    throw std::runtime_error("cannot write PNG '" + file.string() + "': " + why);
-  }
-}
-
-Image read_png(const std::filesystem::path& file) {
-  png_image png;
-  std::memset(&png, 0, sizeof png);
-  png.version = PNG_IMAGE_VERSION;
-  if (!png_image_begin_read_from_file(&png, file.c_str())) {
-    throw std::runtime_error("cannot read PNG '" + file.string() + "': " + png.message);
-  }
-  png.format = PNG_FORMAT_RGBA;
-  Image img;
-  img.width = int(png.width), img.height = int(png.height);
-  img.rgba.resize(PNG_IMAGE_SIZE(png));
-  if (!png_image_finish_read(&png, nullptr, img.rgba.data(), 0, nullptr)) {
-    const std::string why = png.message;
-    png_image_free(&png);
-    throw std::runtime_error("cannot decode PNG '" + file.string() + "': " + why);
-  }
-  return img;
 }
 
 }  // namespace tracklab::render

@@ -12,7 +12,7 @@
 #include <set>
 #include <string>
 
-#include "render/renderer.hpp"
+#include "render/image.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/temp_dir.hpp"
 

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "controllers/tracklab/controller.h"
-#include "render/renderer.hpp"
+#include "render/image.hpp"
 #include "tests/support/cli.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/temp_dir.hpp"

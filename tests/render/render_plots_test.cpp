@@ -11,7 +11,7 @@
 #include <set>
 
 #include "render/plots.hpp"
-#include "render/renderer.hpp"
+#include "render/image.hpp"
 
 namespace tr = tracklab::render;
 namespace fs = std::filesystem;

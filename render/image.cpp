@@ -1,19 +1,22 @@
-// Snapshots as JPEG (libjpeg-turbo through the classic libjpeg API), and the choice of format by
-// file name.
+// Image files: PNG (libpng's simplified API), JPEG (libjpeg-turbo through the classic libjpeg
+// API), the choice of format by file name, and the check that an output can be written.
 // jpeglib.h uses FILE and size_t without including their headers.
 #include <cstddef>
 #include <cstdio>
 
 #include <jpeglib.h>
+#include <png.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <csetjmp>
+#include <cstring>
 #include <memory>
 #include <stdexcept>
 #include <vector>
 
-#include "render/renderer.hpp"
+#include "render/image.hpp"
 
 namespace tracklab::render {
 
@@ -121,6 +124,53 @@ void write_image(const Image& image, const std::filesystem::path& file) {
     write_jpeg(image, file);
   else
     write_png(image, file);
+}
+
+void check_writable(const std::filesystem::path& file) {
+  std::error_code ec;
+  const bool existed = std::filesystem::exists(file, ec);
+  if (existed && std::filesystem::is_directory(file, ec)) {
+    throw std::runtime_error("cannot write '" + file.string() + "': it is a directory");
+  }
+  std::FILE* f = std::fopen(file.c_str(), "ab");
+  if (!f) {
+    throw std::runtime_error("cannot write '" + file.string() + "': " + std::strerror(errno));
+  }
+  std::fclose(f);
+  if (!existed) std::filesystem::remove(file, ec);
+}
+
+void write_png(const Image& image, const std::filesystem::path& file) {
+  png_image png;
+  std::memset(&png, 0, sizeof png);
+  png.version = PNG_IMAGE_VERSION;
+  png.width = png_uint_32(image.width);
+  png.height = png_uint_32(image.height);
+  png.format = PNG_FORMAT_RGBA;
+  if (!png_image_write_to_file(&png, file.c_str(), 0, image.rgba.data(), 0, nullptr)) {
+    const std::string why = png.message;
+    png_image_free(&png);
+    throw std::runtime_error("cannot write PNG '" + file.string() + "': " + why);
+  }
+}
+
+Image read_png(const std::filesystem::path& file) {
+  png_image png;
+  std::memset(&png, 0, sizeof png);
+  png.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&png, file.c_str())) {
+    throw std::runtime_error("cannot read PNG '" + file.string() + "': " + png.message);
+  }
+  png.format = PNG_FORMAT_RGBA;
+  Image img;
+  img.width = int(png.width), img.height = int(png.height);
+  img.rgba.resize(PNG_IMAGE_SIZE(png));
+  if (!png_image_finish_read(&png, nullptr, img.rgba.data(), 0, nullptr)) {
+    const std::string why = png.message;
+    png_image_free(&png);
+    throw std::runtime_error("cannot decode PNG '" + file.string() + "': " + why);
+  }
+  return img;
 }
 
 }  // namespace tracklab::render
