@@ -95,16 +95,15 @@ CsvTable read_table(const std::filesystem::path& file) {
 }
 
 void read_identity(const std::filesystem::path& file, CommandLog& log) {
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error(file.string() + ": cannot open (excite.csv needs it beside)");
+  const std::optional<std::string> text = read_yaml_file(file);
+  if (!text) throw std::runtime_error(file.string() + ": cannot open (excite.csv needs it beside)");
   YAML::Node root;
   try {
-    root = YAML::Load(in);
+    root = load_yaml(*text, file.string());
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(file.string() + ":" + std::to_string(e.mark.line + 1) +
                              ": malformed YAML: " + e.msg);
   }
-  check_unique_keys(root, file.string());
   auto need = [&](const YAML::Node& n, const std::string& key) {
     if (!n.IsMap() || !n[key])
       throw std::runtime_error(file.string() + ": " + key + ": missing required key");

@@ -215,7 +215,7 @@ void add_segment(ExcitePlan& plan, const YAML::Node& node, std::size_t index,
 ExcitePlan parse_plan(const std::string& text, const std::string& name) {
   YAML::Node root;
   try {
-    root = YAML::Load(text);
+    root = load_yaml(text, name);
   } catch (const YAML::Exception& e) {
     std::ostringstream os;
     os << name;
@@ -224,7 +224,6 @@ ExcitePlan parse_plan(const std::string& text, const std::string& name) {
     throw std::runtime_error(os.str());
   }
   if (!root.IsDefined() || root.IsNull()) throw std::runtime_error(name + ": empty plan");
-  check_unique_keys(root, name);
   ExcitePlan plan;
   plan.file = name;
   plan.yaml = text;
@@ -240,11 +239,9 @@ ExcitePlan parse_plan(const std::string& text, const std::string& name) {
 }
 
 ExcitePlan load_plan(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error(file.string() + ": cannot open excitation plan");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  ExcitePlan plan = parse_plan(ss.str(), file.string());
+  const std::optional<std::string> text = read_yaml_file(file);
+  if (!text) throw std::runtime_error(file.string() + ": cannot open excitation plan");
+  ExcitePlan plan = parse_plan(*text, file.string());
   plan.file = file;
   return plan;
 }
