@@ -17,10 +17,14 @@ option(TRACKLAB_BUILD_BENCH "Build the benchmarks in bench/" ON)
 add_compile_options(-Wall -Wextra)
 # lld, where installed (scripts/install-deps --test), links every target, and above all the 70-odd
 # test programs, about three times faster than ld.bfd. Checked at every configure, so installing
-# it later takes effect.
+# it later takes effect. Not with GCC's link-time optimisation: GCC's LTO objects carry GCC's
+# intermediate code only, which lld cannot read, so it would link libraries with no code in them
+# (python/CMakeLists.txt keeps pybind11 from adding -flto for the same reason).
 include(CheckLinkerFlag)
 unset(TRACKLAB_HAVE_LLD CACHE)
-check_linker_flag(CXX -fuse-ld=lld TRACKLAB_HAVE_LLD)
+if(NOT (CMAKE_INTERPROCEDURAL_OPTIMIZATION AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU"))
+  check_linker_flag(CXX -fuse-ld=lld TRACKLAB_HAVE_LLD)
+endif()
 if(TRACKLAB_HAVE_LLD)
   add_link_options(-fuse-ld=lld)
 endif()

@@ -5,6 +5,13 @@
 set(py_package_dir ${CMAKE_BINARY_DIR}/python/tracklab)
 set(py_sources __init__.py _sweep.py)
 
+# pybind11 compiles a Release or MinSizeRel module with -flto unless this is defined; GCC's LTO
+# objects hold no machine code, so lld (the top CMakeLists' linker where installed) would write a
+# module without PyInit__core. The libraries it links are not LTO objects either, so the module
+# loses nothing; CMAKE_INTERPROCEDURAL_OPTIMIZATION=ON still turns it on (with ld.bfd).
+if(NOT DEFINED CMAKE_INTERPROCEDURAL_OPTIMIZATION)
+  set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
+endif()
 pybind11_add_module(tracklab_python MODULE bindings.cpp python_controller.cpp sweep_bindings.cpp)
 target_include_directories(tracklab_python PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(tracklab_python PRIVATE tracklab_batch tracklab_serve tracklab_physics)
@@ -61,6 +68,14 @@ if(TRACKLAB_BUILD_TESTS)
     set_tests_properties(python_${t} PROPERTIES LABELS python TIMEOUT 300
                          ENVIRONMENT "${py_env}")
   endforeach()
+  # A Release build of the module beside this one, compiled with this build type's flags so that
+  # ccache serves its objects: what is tested is the build type's link, not the optimiser.
+  string(TOUPPER "${CMAKE_BUILD_TYPE}" _py_config)
+  add_test(NAME python_release_module
+           COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_release_module.py)
+  set_tests_properties(python_release_module PROPERTIES LABELS python TIMEOUT 900 ENVIRONMENT
+    "${py_env};TRACKLAB_BINARY_DIR=${CMAKE_BINARY_DIR};TRACKLAB_CONFIG_CXX_FLAGS=${CMAKE_CXX_FLAGS_${_py_config}};TRACKLAB_CXX_LAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}")
   # Serving paces the world by the wall clock: not beside another test.
   set_tests_properties(python_serve PROPERTIES RUN_SERIAL TRUE)
   set_tests_properties(python_install PROPERTIES ENVIRONMENT
