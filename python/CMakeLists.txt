@@ -28,6 +28,7 @@ endforeach()
 # In the build tree: absolute folders of this build.
 set(TRACKLAB_PY_DATA_DIR "${CMAKE_BINARY_DIR}/share/tracklab")
 set(TRACKLAB_PY_PLUGIN_DIR "${TRACKLAB_BUILD_PLUGIN_DIR}")
+set(TRACKLAB_PY_EXE "${CMAKE_BINARY_DIR}/tracklab")
 set(TRACKLAB_PY_RELATIVE False)
 configure_file(tracklab/_paths.py.in ${py_package_dir}/_paths.py @ONLY)
 
@@ -44,8 +45,20 @@ file(RELATIVE_PATH TRACKLAB_PY_DATA_DIR /_/${TRACKLAB_PYTHON_INSTALL_DIR}/trackl
      /_/${CMAKE_INSTALL_DATADIR}/tracklab)
 file(RELATIVE_PATH TRACKLAB_PY_PLUGIN_DIR /_/${TRACKLAB_PYTHON_INSTALL_DIR}/tracklab
      /_/${TRACKLAB_INSTALL_PLUGIN_DIR})
+file(RELATIVE_PATH TRACKLAB_PY_EXE /_/${TRACKLAB_PYTHON_INSTALL_DIR}/tracklab
+     /_/${CMAKE_INSTALL_BINDIR}/tracklab)
 set(TRACKLAB_PY_RELATIVE True)
 configure_file(tracklab/_paths.py.in ${CMAKE_CURRENT_BINARY_DIR}/install/_paths.py @ONLY)
+
+# What the host needs to run "python:package.module:Class" controllers in a process without
+# Python (the command, a sweep's workers): libpython's soname and where the package is.
+execute_process(COMMAND ${Python3_EXECUTABLE} -c
+                "import sysconfig; print(sysconfig.get_config_var('INSTSONAME'))"
+                OUTPUT_VARIABLE _py_soname OUTPUT_STRIP_TRAILING_WHITESPACE)
+file(RELATIVE_PATH _py_from_bin /_/${CMAKE_INSTALL_BINDIR} /_/${TRACKLAB_PYTHON_INSTALL_DIR})
+set_source_files_properties(${CMAKE_SOURCE_DIR}/sim/experiment/python_host.cpp
+  TARGET_DIRECTORY tracklab_experiment PROPERTIES COMPILE_DEFINITIONS
+  "TRACKLAB_LIBPYTHON=\"${_py_soname}\";TRACKLAB_BUILD_PYTHON_DIR=\"${CMAKE_BINARY_DIR}/python\";TRACKLAB_INSTALL_PYTHON_DIR=\"${_py_from_bin}\"")
 
 set(_py_dest ${TRACKLAB_PYTHON_INSTALL_DIR}/tracklab)
 install(TARGETS tracklab_python LIBRARY DESTINATION ${_py_dest} COMPONENT python)
@@ -61,7 +74,7 @@ if(TRACKLAB_BUILD_TESTS)
     TRACKLAB_SOURCE_DIR=${CMAKE_SOURCE_DIR}
     MPLBACKEND=Agg
     PYTHONDONTWRITEBYTECODE=1)
-  foreach(t run controller errors interrupt compare identify serve sweep install)
+  foreach(t run controller errors interrupt compare identify serve sweep python_sweep install)
     add_test(NAME python_${t}
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
                      ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${t}.py)

@@ -28,6 +28,7 @@
 #include "sim/session/backends.hpp"
 #include "sim/session/comparison.hpp"
 #include "sim/session/recording.hpp"
+#include "sim/session/report.hpp"
 #include "sim/session/run_session.hpp"
 
 namespace py = pybind11;
@@ -172,6 +173,10 @@ py::dict compare(const std::string& title, const Scenario& base,
     });
     odometry = format_ise_table(c, false);
     truth = format_ise_table(c, true);
+    std::string label;
+    for (const std::string& n : names) label += (label.empty() ? "" : ",") + n;
+    // The page `tracklab compare` writes, when the caller keeps the folder.
+    c.files.push_back(write_report(out, comparison_report(c, label, base.trajectory.name, out)));
   }
   raise_pending(ctx);
   py::dict d;
@@ -307,6 +312,7 @@ class ServedSimulation {
 PYBIND11_MODULE(_core, m) {
   m.doc() = "tracklab's C++ session layer; use the tracklab package, not this module.";
   bind_controller_types(m);
+  bind_controller_api(m);
   bind_sweep(m);
 
   py::class_<Scenario>(m, "ScenarioData", "A loaded, validated scenario (C++ tracklab::Scenario).")

@@ -2,10 +2,13 @@
 
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <deque>
 #include <memory>
 #include <vector>
+
+#include "sim/experiment/python_host.hpp"
 
 namespace py = pybind11;
 
@@ -88,10 +91,13 @@ int compute_fn(void* self, const tl_controller_input* in, tl_controller_output* 
           v[i] = PyFloat_AsDouble(PyTuple_GET_ITEM(result.ptr(), i));
           if (v[i] == -1.0 && PyErr_Occurred()) throw py::error_already_set();
         }
-    } else {
-      const auto seq = py::cast<std::vector<double>>(result);
+    } else if (py::isinstance<py::sequence>(result) && !py::isinstance<py::str>(result)) {
+      const auto seq = py::reinterpret_borrow<py::sequence>(result);
       n = seq.size();
-      for (std::size_t i = 0; i < n && i < 4; ++i) v[i] = seq[i];
+      for (std::size_t i = 0; i < n && i < 4; ++i) {
+        v[i] = PyFloat_AsDouble(py::object(seq[i]).ptr());
+        if (v[i] == -1.0 && PyErr_Occurred()) throw py::error_already_set();
+      }
     }
     if (n != 2 && n != 4) {
       write_error(err, len,
@@ -179,7 +185,10 @@ void bind_controller_types(py::module_& m) {
       });
 }
 
-Controller make_python_controller(const std::string& name, py::object instance) {
+namespace {
+
+// The table of `instance` under `name`; needs the GIL.
+std::shared_ptr<PythonTable> make_table(const std::string& name, py::object instance) {
   auto t = std::make_shared<PythonTable>();
   t->instance = instance;
   t->compute = instance.attr("compute");
@@ -216,13 +225,69 @@ Controller make_python_controller(const std::string& name, py::object instance) 
   d.configure = configure_fn;
   d.reset = reset_fn;
   d.compute = compute_fn;
-  std::string where = "python:";
-  where += py::str(cls.attr("__module__"));
-  where += ".";
-  where += py::str(cls.attr("__qualname__"));
+  return t;
+}
+
+// The class a "python:package.module:Class" name names, imported; needs the GIL.
+py::object import_class(const std::string& name) {
+  const std::string spec = name.substr(std::string(kPythonControllerPrefix).size());
+  const std::size_t colon = spec.find(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == spec.size())
+    throw std::invalid_argument("expected python:package.module:Class");
+  py::object cls = py::module_::import(spec.substr(0, colon).c_str());
+  for (std::size_t at = colon + 1; at <= spec.size();) {
+    const std::size_t dot = std::min(spec.find('.', at), spec.size());
+    cls = cls.attr(spec.substr(at, dot - at).c_str());
+    at = dot + 1;
+  }
+  const py::object base = py::module_::import("tracklab").attr("Controller");
+  if (!PyType_Check(cls.ptr()) || !PyObject_IsSubclass(cls.ptr(), base.ptr()))
+    throw std::invalid_argument(std::string(py::repr(cls)) + " is not a tracklab.Controller class");
+  return cls;
+}
+
+int open_fn(const char* name, const tl_controller_plugin** table, void** self, void** owner,
+            char* err, std::size_t len) {
+  try {
+    auto t = make_table(name, import_class(name)());
+    *table = &t->table;
+    *self = t.get();
+    *owner = new std::shared_ptr<PythonTable>(std::move(t));
+    return 0;
+  } catch (py::error_already_set& e) {
+    write_error(err, len, e.what());
+  } catch (const std::exception& e) {
+    write_error(err, len, e.what());
+  }
+  return 1;
+}
+
+void release_fn(void* owner) {
+  delete static_cast<std::shared_ptr<PythonTable>*>(owner);
+}
+
+const PythonControllerApi kApi{open_fn, release_fn};
+
+}  // namespace
+
+std::string importable_name(const py::handle& cls) {
+  return std::string(kPythonControllerPrefix) +
+         py::str(cls.attr("__module__")).cast<std::string>() + ":" +
+         py::str(cls.attr("__qualname__")).cast<std::string>();
+}
+
+Controller make_python_controller(const std::string& name, py::object instance) {
+  auto t = make_table(name, instance);
+  const std::string where = importable_name(py::type::of(instance));
   PythonTable* self = t.get();
   const tl_controller_plugin* table = &t->table;
   return Controller::from_table(table, self, std::move(t), where);
+}
+
+void bind_controller_api(py::module_& m) {
+  // A static table: the capsule owns nothing.
+  m.attr("controller_api") =
+      py::capsule(const_cast<PythonControllerApi*>(&kApi), "tracklab._core.controller_api");
 }
 
 }  // namespace tracklab::python

@@ -47,4 +47,11 @@ void bind_controller_types(pybind11::module_& m);
 // returned Controller takes it again whenever it calls into Python and when destroyed.
 Controller make_python_controller(const std::string& name, pybind11::object instance);
 
+// "python:module:QualName" of a class: the name a worker process imports it by.
+std::string importable_name(const pybind11::handle& cls);
+
+// Exports tracklab._core.controller_api, the capsule through which the host
+// (sim/experiment/python_host.hpp) makes "python:package.module:Class" controllers.
+void bind_controller_api(pybind11::module_& m);
+
 }  // namespace tracklab::python

@@ -10,6 +10,8 @@
 
 #include "python/python_controller.hpp"
 #include "sim/batch/sweep.hpp"
+#include "sim/experiment/python_host.hpp"
+#include "sim/experiment/scenario.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;
@@ -76,6 +78,19 @@ class ExecutorRunner : public PointRunner {
   py::object executor_;
 };
 
+// Whether any run of the sweep hosts a Python controller: those run in worker processes (each
+// with its own interpreter), so that the GIL does not serialise them.
+bool runs_python(const SweepSpec& spec) {
+  for (const std::string& c : spec.controllers)
+    if (is_python_controller(c)) return true;
+  for (const GridAxis& axis : spec.grid)
+    if (axis.key == "controller.name")
+      for (const std::string& v : axis.values)
+        if (is_python_controller(v)) return true;
+  return spec.controllers.empty() &&
+         is_python_controller(load_scenario(spec.config, spec.set).controller.name);
+}
+
 SweepSpec spec_from(const std::string& yaml, const std::string& name, const std::string& base) {
   try {
     return parse_sweep_spec(yaml, name, base);
@@ -104,10 +119,12 @@ void bind_sweep(py::module_& m) {
   m.def(
       "run_sweep",
       [](const std::string& yaml, const std::string& out, const std::string& models, bool plots,
-         unsigned jobs, const py::object& executor) {
+         unsigned jobs, const py::object& executor, const std::string& program) {
         const SweepSpec spec = spec_from(yaml, "sweep", "");
         std::unique_ptr<PointRunner> runner;
-        if (executor.is_none())
+        if (executor.is_none() && runs_python(spec))
+          runner = make_thread_runner(jobs, {program, "sweep-worker"});  // cli::kWorkerCommand
+        else if (executor.is_none())
           runner = make_thread_runner(jobs);
         else
           runner = std::make_unique<ExecutorRunner>(executor);
@@ -142,7 +159,7 @@ void bind_sweep(py::module_& m) {
         return py::dict("rows"_a = rows, "files"_a = result.files, "complete"_a = result.complete,
                         "summary"_a = format_summary(result.summary, {}));
       },
-      "yaml"_a, "out"_a, "models"_a, "plots"_a, "jobs"_a, "executor"_a);
+      "yaml"_a, "out"_a, "models"_a, "plots"_a, "jobs"_a, "executor"_a, "program"_a);
   m.def(
       "sweep_run_point",
       [](const std::string& yaml, std::size_t index, const std::string& models,

@@ -18,6 +18,9 @@ def test_python_controller_beside_lacr(square, PurePursuit, tmp_path):
         assert c.ise["controllers"][name]["truth"]["e_x"] == r.metrics["ise"]["truth"]["e_x"]
         assert (tmp_path / "cmp" / name / "log.csv").exists()
     assert "pure-pursuit" in c.table(truth=True)
+    # The page `tracklab compare` writes, naming both.
+    page = (tmp_path / "cmp" / "index.html").read_text()
+    assert "lacr,pure-pursuit" in page and str(tmp_path / "cmp" / "index.html") in c.files
     # Parameters go to the controller that declares them; nobody declares 'nope'.
     with pytest.raises(ValueError, match="controller.nope: no controller of the comparison"):
         tracklab.compare(s.set({"controller.nope": 1}), ["lacr", PurePursuit])

@@ -83,6 +83,8 @@ class Bad(tracklab.Controller):
             return float("nan"), 0.0
         if self.what == "raise":
             raise ZeroDivisionError("no way")
+        if self.what == "number":
+            return 1.0
         return (1.0,)
 
 
@@ -90,6 +92,8 @@ class Bad(tracklab.Controller):
     ("nan", r"controller 'bad' \(python:.*Bad\): compute returned v_cmd = nan at n = 3"),
     ("raise", r"compute failed at n = 3: ZeroDivisionError: no way"),
     ("shape", r"compute\(\) must return \(v_cmd, w_cmd\)"),
+    ("number", r"controller 'bad' .*: compute failed at n = 3: compute\(\) must return "
+               r"\(v_cmd, w_cmd\) or \(v_cmd, w_cmd, v_ref, w_ref\), got 1.0"),
 ])
 def test_a_failing_controller_fails_the_run(square, what, message):
     c = Bad()

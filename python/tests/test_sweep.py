@@ -53,5 +53,8 @@ def test_a_dask_cluster_gives_the_same_rows(square, threaded):
 def test_a_bad_spec_is_refused_before_any_run(square):
     with pytest.raises(ValueError):
         tracklab.sweep(tracklab.Scenario.load(square), grid={"controller.k_x": []})
-    with pytest.raises(ValueError, match="Python class"):
-        tracklab.sweep(tracklab.Scenario.load(square), controllers=[tracklab.Controller])
+    class Local(tracklab.Controller):  # its runs could not import it by name
+        pass
+
+    with pytest.raises(ValueError, match="top level of an importable module"):
+        tracklab.sweep(tracklab.Scenario.load(square), controllers=[Local])

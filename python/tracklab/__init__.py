@@ -262,6 +262,23 @@ def _controller_entry(c):
                     f"got {c!r}")
 
 
+def _importable_name(c, what):
+    """A controller's name for work that may run in another process: a plugin's name, or
+    "python:module:Class" of a tracklab.Controller class (not an instance: each run makes its
+    own), which must be importable by that name."""
+    if isinstance(c, str):
+        return c
+    if isinstance(c, type) and issubclass(c, Controller):
+        module, qualname = c.__module__, c.__qualname__
+        if module == "__main__" or "<locals>" in qualname:
+            raise ValueError(f"{what}: controller class {qualname!r} must be defined at the top "
+                             f"level of an importable module (not in {module!r}): its runs "
+                             "import it in worker processes")
+        return f"python:{module}:{qualname}"
+    raise TypeError(f"{what}: expected a controller name or a tracklab.Controller subclass, "
+                    f"got {c!r}")
+
+
 def controllers():
     """The controller plugins found (TRACKLAB_PLUGIN_PATH, then the build's or install's), each a
     dict: name, summary, path, params (name, default, min, max, unit, help, choices, range) and

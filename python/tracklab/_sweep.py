@@ -6,7 +6,9 @@ import json as _json
 import os as _os
 import tempfile as _tempfile
 
-from . import _core
+import sys as _sys
+
+from . import _core, _paths
 
 
 def _text(v):
@@ -18,27 +20,23 @@ def _text(v):
 
 
 def _spec_yaml(scenario, controllers, grid, random, samples, seed, set, keep):
-    from . import Scenario, _controller_entry
+    from . import Scenario, _importable_name
     spec = {"samples": int(samples), "seed": int(seed), "keep": keep}
     overrides = []
+    varied = {*(grid or {}), *(random or {}), *(["controller.name"] if controllers else [])}
     if scenario is not None:
         if not isinstance(scenario, Scenario):
             scenario = Scenario.load(scenario)
         if scenario.file:
             spec["config"] = _os.path.abspath(scenario.file)
-        overrides += list(scenario.overrides)
+        # The scenario is where the runs start: a key it sets and the grid or the draws vary
+        # takes the varied values (and controller.name the listed controllers).
+        overrides += [o for o in scenario.overrides if o.partition("=")[0].strip() not in varied]
     overrides += list(set or [])
     if overrides:
         spec["set"] = overrides
     if controllers:
-        names = []
-        for c in controllers:
-            name, instance = _controller_entry(c)
-            if instance is not None:
-                raise ValueError(f"sweep: controller {name!r} is a Python class; a sweep runs "
-                                 "plugins (its points may run in other processes)")
-            names.append(name)
-        spec["controllers"] = names
+        spec["controllers"] = [_importable_name(c, "sweep") for c in controllers]
     if grid:
         spec["grid"] = {k: (v if isinstance(v, str) else [_text(x) for x in v])
                         for k, v in dict(grid).items()}
@@ -53,6 +51,21 @@ def _spec_yaml(scenario, controllers, grid, random, samples, seed, set, keep):
         spec["random"] = rnd
     # JSON is YAML: the spec parser reads it as it reads a sweep file.
     return _json.dumps(spec)
+
+
+class _worker_path:
+    # Python controllers run in worker processes (the tracklab program with its own
+    # interpreter): they import the classes from this process's sys.path, given as PYTHONPATH.
+    def __enter__(self):
+        self._saved = _os.environ.get("PYTHONPATH")
+        _os.environ["PYTHONPATH"] = ":".join(p for p in [*_sys.path] if p)
+        return self
+
+    def __exit__(self, *exc):
+        if self._saved is None:
+            del _os.environ["PYTHONPATH"]
+        else:
+            _os.environ["PYTHONPATH"] = self._saved
 
 
 def run_point_task(spec_yaml, index, models, runs_dir, keep, diverged):
@@ -81,8 +94,12 @@ def sweep(scenario=None, *, controllers=None, grid=None, random=None, samples=1,
     """Runs a batch experiment (as `tracklab sweep`) and returns its rows.
 
     scenario     the Scenario (or file) every run starts from (its overrides included)
-    controllers  plugin names compared on the same points (default: the scenario's)
-    grid         {key: [values] or "LO:HI:N"}: every combination, first key slowest
+    controllers  controllers compared on the same points (default: the scenario's): plugin
+                 names, "python:package.module:Class" names, or tracklab.Controller classes
+                 defined in an importable module (they run in worker processes, which import
+                 them from this process's sys.path)
+    grid         {key: [values] or "LO:HI:N"}: every combination, first key slowest; a key the
+                 scenario sets takes the grid's values (as for random)
     random       {key: "uniform(a,b)" | "normal(mu,sd)" | "lognormal(mu,sd)" or (dist, a, b)},
                  drawn `samples` times per grid point from `seed` only
     set          fixed "KEY=VALUE" overrides; keep: which runs keep their folder (all|failed|none)
@@ -112,8 +129,9 @@ def sweep(scenario=None, *, controllers=None, grid=None, random=None, samples=1,
         tmp = _tempfile.TemporaryDirectory(prefix="tracklab-sweep-")
         out = _os.path.join(tmp.name, "sweep")
     try:
-        result = _core.run_sweep(yaml, _os.fspath(out), _os.fspath(models) if models else "",
-                                 bool(plots), int(jobs), executor)
+        with _worker_path():
+            result = _core.run_sweep(yaml, _os.fspath(out), _os.fspath(models) if models else "",
+                                     bool(plots), int(jobs), executor, _paths.EXE)
     finally:
         if tmp:
             tmp.cleanup()

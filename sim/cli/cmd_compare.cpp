@@ -52,12 +52,7 @@ int compare_command(const CompareArgs& a) {
                  "periods that ran\n");
   std::printf("tables: %s/ise.csv, %s/ise.json\n", a.out.c_str(), a.out.c_str());
   // The page a person opens: the table, the figures, the race, the scenarios, the versions.
-  Report report;
-  report.title = "tracklab compare: " + a.controllers + " on " + base.trajectory.name;
-  report.summary =
-      "ISE (paper eq. 43) of each controller on the same scenario, " +
-      std::string(c.complete() ? "every run to its end." : "NOT every run to its end.");
-  report.sections.push_back(comparison_section(c, a.out));
+  const Report report = comparison_report(c, a.controllers, base.trajectory.name, a.out);
   std::printf("report: %s\n", write_report(a.out, report).c_str());
   out.keep();
   for (const auto& f : c.files) std::printf("  %s\n", f.c_str());

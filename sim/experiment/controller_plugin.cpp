@@ -1,6 +1,7 @@
 #include "sim/experiment/controller_plugin.hpp"
 
 #include "sim/core/format.hpp"
+#include "sim/experiment/python_host.hpp"
 
 #include <dlfcn.h>
 #include <openssl/evp.h>
@@ -307,6 +308,7 @@ Controller::~Controller() = default;
 
 Controller Controller::load(const std::string& name_or_path) {
   if (name_or_path.empty()) throw ControllerError("controller name is empty");
+  if (is_python_controller(name_or_path)) return load_python_controller(name_or_path);
   const bool by_path = looks_like_path(name_or_path);
   fs::path path = name_or_path;
   if (by_path) {

@@ -242,4 +242,15 @@ fs::path write_report(const fs::path& dir, const Report& r) {
   return file;
 }
 
+Report comparison_report(const Comparison& c, const std::string& controllers,
+                         const std::string& trajectory, const fs::path& out_dir) {
+  Report report;
+  report.title = "tracklab compare: " + controllers + " on " + trajectory;
+  report.summary =
+      "ISE (paper eq. 43) of each controller on the same scenario, " +
+      std::string(c.complete() ? "every run to its end." : "NOT every run to its end.");
+  report.sections.push_back(comparison_section(c, out_dir));
+  return report;
+}
+
 }  // namespace tracklab::session

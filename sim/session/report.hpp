@@ -54,6 +54,11 @@ std::string read_text_file(const std::filesystem::path& file);
 // broken. A "Versions" section (tracklab, Bullet, FFmpeg) closes the page.
 std::filesystem::path write_report(const std::filesystem::path& dir, const Report& report);
 
+// The page of a comparison written into `out_dir` (`tracklab compare`, tracklab.compare):
+// `controllers` and `trajectory` name it in the title.
+Report comparison_report(const Comparison& c, const std::string& controllers,
+                         const std::string& trajectory, const std::filesystem::path& out_dir);
+
 // Text made safe inside HTML elements and quoted attributes: & < > " ' escaped.
 std::string html_escape(std::string_view text);
 
