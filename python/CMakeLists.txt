@@ -3,7 +3,7 @@
 #   PYTHONPATH=build/python /usr/bin/python3 -c "import tracklab"
 # works; `cmake --install build --component python` puts it under <prefix>/${TRACKLAB_PYTHON_INSTALL_DIR}.
 set(py_package_dir ${CMAKE_BINARY_DIR}/python/tracklab)
-set(py_sources __init__.py _sweep.py)
+set(py_sources __init__.py _sweep.py _env.py)
 
 # pybind11 compiles a Release or MinSizeRel module with -flto unless this is defined; GCC's LTO
 # objects hold no machine code, so lld (the top CMakeLists' linker where installed) would write a
@@ -12,7 +12,8 @@ set(py_sources __init__.py _sweep.py)
 if(NOT DEFINED CMAKE_INTERPROCEDURAL_OPTIMIZATION)
   set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 endif()
-pybind11_add_module(tracklab_python MODULE bindings.cpp python_controller.cpp sweep_bindings.cpp)
+pybind11_add_module(tracklab_python MODULE bindings.cpp python_controller.cpp sweep_bindings.cpp
+                    env_bindings.cpp)
 target_include_directories(tracklab_python PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(tracklab_python PRIVATE tracklab_batch tracklab_serve tracklab_physics)
 set_target_properties(tracklab_python PROPERTIES
@@ -74,7 +75,7 @@ if(TRACKLAB_BUILD_TESTS)
     TRACKLAB_SOURCE_DIR=${CMAKE_SOURCE_DIR}
     MPLBACKEND=Agg
     PYTHONDONTWRITEBYTECODE=1)
-  foreach(t run controller errors interrupt compare identify serve sweep python_sweep install)
+  foreach(t run controller errors interrupt compare identify serve sweep python_sweep env install)
     add_test(NAME python_${t}
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
                      ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${t}.py)

@@ -40,6 +40,7 @@ using namespace tracklab::python;
 
 namespace tracklab::python {
 void bind_sweep(py::module_& m);  // sweep_bindings.cpp
+void bind_env(py::module_& m);    // env_bindings.cpp
 }
 
 namespace {
@@ -314,6 +315,7 @@ PYBIND11_MODULE(_core, m) {
   bind_controller_types(m);
   bind_controller_api(m);
   bind_sweep(m);
+  bind_env(m);
 
   py::class_<Scenario>(m, "ScenarioData", "A loaded, validated scenario (C++ tracklab::Scenario).")
       .def("to_yaml", [](const Scenario& s) { return to_yaml(s); })

@@ -46,7 +46,7 @@ Input = _core.Input
 __all__ = [
     "Scenario", "Controller", "Param", "Input", "RunResult", "RunError", "Comparison",
     "Identification", "Server", "run", "compare", "identify", "controllers", "serve", "sweep",
-    "data_root",
+    "data_root", "Env", "VectorEnv", "Box", "OBS_FIELDS",
 ]
 
 
@@ -629,3 +629,4 @@ def serve(listen="127.0.0.1:8101", *, duration=None, robots=1, speed=1.0, profil
 
 
 from ._sweep import sweep  # noqa: E402
+from ._env import Env, VectorEnv, Box, OBS_FIELDS  # noqa: E402
