@@ -72,6 +72,7 @@ void reset_fn(void* self) {
 // What compute() sees: the period's input, read-only.
 struct Input {
   tl_controller_input in;
+  std::vector<tl_reference_point> ref;  // a copy: the Input may outlive the call
 };
 
 int compute_fn(void* self, const tl_controller_input* in, tl_controller_output* out, char* err,
@@ -79,7 +80,7 @@ int compute_fn(void* self, const tl_controller_input* in, tl_controller_output* 
   auto& t = *static_cast<PythonTable*>(self);
   py::gil_scoped_acquire gil;
   try {
-    const py::object result = t.compute(Input{*in});
+    const py::object result = t.compute(Input{*in, {in->ref, in->ref + in->horizon}});
     // A tuple (the usual return) is read without the generic sequence protocol: it is the
     // common case and the one the overhead benchmark measures.
     double v[4] = {0, 0, 0, 0};
@@ -125,9 +126,10 @@ int compute_fn(void* self, const tl_controller_input* in, tl_controller_output* 
   }
 }
 
-py::tuple ref_tuple(const double (&a)[TRACKLAB_REF_HORIZON]) {
-  py::tuple t(TRACKLAB_REF_HORIZON);
-  for (int i = 0; i < TRACKLAB_REF_HORIZON; ++i) t[i] = py::float_(a[i]);
+// One field of every reference point, as a tuple (the horizon long).
+py::tuple ref_tuple(const Input& i, double tl_reference_point::*field) {
+  py::tuple t(i.ref.size());
+  for (std::size_t k = 0; k < i.ref.size(); ++k) t[k] = py::float_(i.ref[k].*field);
   return t;
 }
 
@@ -155,7 +157,7 @@ bool interrupt_current_run(py::error_already_set&& e) {
 void bind_controller_types(py::module_& m) {
   py::class_<Input>(m, "Input",
                     "What a controller sees each period (SI units): the measured pose and speeds "
-                    "and the reference at t + k*T for k = 0..3.")
+                    "and the reference at t + k*T for k = 0..horizon-1.")
       .def_property_readonly(
           "n", [](const Input& i) { return i.in.n; }, "period index, 0 at the first compute")
       .def_property_readonly(
@@ -171,11 +173,26 @@ void bind_controller_types(py::module_& m) {
       .def_property_readonly(
           "w", [](const Input& i) { return i.in.w; }, "measured angular speed, rad/s")
       .def_property_readonly(
-          "x_ref", [](const Input& i) { return ref_tuple(i.in.x_ref); },
-          "reference x at t + k*T, k = 0..3, m")
+          "horizon", [](const Input& i) { return i.ref.size(); },
+          "reference points (controller.horizon, default 4)")
       .def_property_readonly(
-          "y_ref", [](const Input& i) { return ref_tuple(i.in.y_ref); },
-          "reference y at t + k*T, k = 0..3, m")
+          "x_ref", [](const Input& i) { return ref_tuple(i, &tl_reference_point::x); },
+          "reference x at t + k*T, k = 0..horizon-1, m")
+      .def_property_readonly(
+          "y_ref", [](const Input& i) { return ref_tuple(i, &tl_reference_point::y); },
+          "reference y at t + k*T, m")
+      .def_property_readonly(
+          "heading_ref", [](const Input& i) { return ref_tuple(i, &tl_reference_point::theta); },
+          "reference heading at t + k*T, rad")
+      .def_property_readonly(
+          "speed_ref", [](const Input& i) { return ref_tuple(i, &tl_reference_point::v); },
+          "reference speed along the path at t + k*T, m/s")
+      .def_property_readonly(
+          "turn_rate_ref", [](const Input& i) { return ref_tuple(i, &tl_reference_point::w); },
+          "reference angular speed at t + k*T, rad/s")
+      .def_property_readonly(
+          "curvature_ref", [](const Input& i) { return ref_tuple(i, &tl_reference_point::kappa); },
+          "reference curvature at t + k*T, 1/m")
       .def("__repr__", [](const Input& i) {
         char buf[160];
         std::snprintf(buf, sizeof buf, "Input(n=%llu, t=%g, x=%g, y=%g, theta=%g, v=%g, w=%g)",

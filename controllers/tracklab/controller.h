@@ -23,13 +23,17 @@
 extern "C" {
 #endif
 
-/* Bumped on any change to the structs or the function table below; the host refuses a mismatch. */
-#define TRACKLAB_CONTROLLER_ABI_VERSION 2u
+/* Bumped on any change to the structs or the function table below. The host loads plugins of
+ * versions TRACKLAB_CONTROLLER_ABI_OLDEST..TRACKLAB_CONTROLLER_ABI_VERSION: version 3 only
+ * appended fields to tl_controller_input, so a version-2 plugin reads the part it knows. */
+#define TRACKLAB_CONTROLLER_ABI_VERSION 3u
+#define TRACKLAB_CONTROLLER_ABI_OLDEST 2u
 
 /* The one symbol a plugin exports: returns its static description (never NULL). */
 #define TRACKLAB_CONTROLLER_ENTRY "tracklab_controller_plugin"
 
-/* Reference samples handed to compute(): index k is the reference at t + k*T. */
+/* Reference samples in x_ref, y_ref: index k is the reference at t + k*T. The whole horizon,
+ * controller.horizon points long, is tl_controller_input.ref. */
 #define TRACKLAB_REF_HORIZON 4
 
 /* tl_param_info.flags: an open end of the range, for gains the equations keep strictly inside. */
@@ -55,6 +59,16 @@ typedef struct tl_controller_config {
   const double* params; /* one value per entry of the plugin's params, in that order */
 } tl_controller_config;
 
+/* One point of the reference: where it is and how it moves there (derivatives right-sided, as at
+ * a corner of the square, where the heading jumps and the turn rate is that of the next side). */
+typedef struct tl_reference_point {
+  double x, y;  /* m */
+  double theta; /* heading of the reference velocity, rad (held from the point before at rest) */
+  double v;     /* speed along the path, m/s */
+  double w;     /* turn rate d(theta)/dt, rad/s */
+  double kappa; /* curvature w / v, 1/m (0 at rest) */
+} tl_reference_point;
+
 /* What the controller sees each period: what the real robot would report, and the reference. */
 typedef struct tl_controller_input {
   uint64_t n;                         /* period index, 0 at the first compute after reset */
@@ -63,6 +77,11 @@ typedef struct tl_controller_input {
   double y_ref[TRACKLAB_REF_HORIZON]; /* m */
   double x, y, theta;                 /* measured pose: m, m, rad */
   double v, w;                        /* measured speeds: m/s, rad/s */
+  /* Version 3: the reference at t + k*T for k = 0..horizon-1 (horizon = the scenario's
+   * controller.horizon, at least 1; x_ref, y_ref above are its first TRACKLAB_REF_HORIZON
+   * positions whatever the horizon). Valid during the compute() call only. */
+  size_t horizon;
+  const struct tl_reference_point* ref;
 } tl_controller_input;
 
 typedef struct tl_controller_output {

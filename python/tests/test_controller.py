@@ -103,3 +103,40 @@ def test_a_failing_controller_fails_the_run(square, what, message):
     assert isinstance(e.value, RuntimeError)
     r = e.value.result
     assert r.status == "failed" and len(r.log["t"]) == 3  # the periods before it
+
+
+class Looker(tracklab.Controller):
+    """Records what it was given each period; drives straight."""
+    name = "looker"
+
+    def reset(self):
+        self.seen = []
+
+    def compute(self, inp):
+        self.seen.append(inp)
+        return 0.1, 0.0
+
+
+def test_the_reference_horizon_carries_heading_speed_and_curvature(square):
+    # The circle of radius R = 4 m at 0.3 m/s: at time s the reference is at
+    # (R sin(vs/R), R (1 - cos(vs/R))), heading vs/R, speed v, turn rate v/R, curvature 1/R.
+    c = Looker()
+    s = tracklab.Scenario.load(square).set({"trajectory.name": "circle", "duration": 1,
+                                            "controller.horizon": 10})
+    tracklab.run(s, c)
+    R, v, T = 4.0, 0.3, s.T
+    inp = c.seen[5]
+    assert inp.horizon == 10 and len(inp.x_ref) == 10
+    for k in range(10):
+        a = v * (inp.t + k * T) / R
+        assert inp.x_ref[k] == pytest.approx(R * math.sin(a), abs=1e-12)
+        assert inp.y_ref[k] == pytest.approx(R * (1 - math.cos(a)), abs=1e-12)
+        assert inp.heading_ref[k] == pytest.approx(a, abs=1e-9)
+        assert inp.speed_ref[k] == pytest.approx(v, rel=1e-12)
+        assert inp.turn_rate_ref[k] == pytest.approx(v / R, rel=1e-6)
+        assert inp.curvature_ref[k] == pytest.approx(1 / R, rel=1e-6)
+    # The paper's 4 by default; a horizon that is not a whole number from 1 is refused.
+    tracklab.run(s.set({"controller.horizon": 4}), c)
+    assert c.seen[0].horizon == 4
+    with pytest.raises(ValueError, match="controller.horizon.*whole number from 1 to 1000"):
+        tracklab.run(s.set({"controller.horizon": 0}), c)

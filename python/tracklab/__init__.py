@@ -203,7 +203,9 @@ class Controller:
 
     Implement:
       reset()          back to the state after configure (runs must repeat exactly)
-      compute(inp)     inp is a tracklab.Input (n, t, x, y, theta, v, w, x_ref[4], y_ref[4]);
+      compute(inp)     inp is a tracklab.Input (n, t, x, y, theta, v, w, and over the
+                       reference horizon, inp.horizon long (controller.horizon, default 4):
+                       x_ref, y_ref, heading_ref, speed_ref, turn_rate_ref, curvature_ref);
                        return (v_cmd, w_cmd) or (v_cmd, w_cmd, v_ref, w_ref), m/s and rad/s.
                        An exception fails the run (RunError); a NaN is rejected by the host.
     """

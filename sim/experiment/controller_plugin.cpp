@@ -168,9 +168,12 @@ Library open_library(const fs::path& path, const std::string& requested) {
 void check_table(Library& lib) {
   const tl_controller_plugin& d = *lib.desc;
   const fs::path& path = lib.path;
-  if (d.abi_version != TRACKLAB_CONTROLLER_ABI_VERSION)
+  if (d.abi_version < TRACKLAB_CONTROLLER_ABI_OLDEST ||
+      d.abi_version > TRACKLAB_CONTROLLER_ABI_VERSION)
     throw ControllerError(lib.label + ": wrong ABI version " + std::to_string(d.abi_version) +
-                          ", this host expects " + std::to_string(TRACKLAB_CONTROLLER_ABI_VERSION) +
+                          ", this host loads versions " +
+                          std::to_string(TRACKLAB_CONTROLLER_ABI_OLDEST) + " to " +
+                          std::to_string(TRACKLAB_CONTROLLER_ABI_VERSION) +
                           "; rebuild the plugin against this tracklab's controller.h");
   if (!d.name || !*d.name) throw ControllerError(lib.label + ": the plugin declares no name");
   lib.label = "controller " + quote(d.name) + " (" + path.string() + ")";

@@ -39,6 +39,7 @@ constexpr auto kLeaves = std::to_array<std::string_view>({"robot.urdf",
                                                           "world.map_post_size",
                                                           "trajectory.name",
                                                           "controller.name",
+                                                          "controller.horizon",
                                                           "T",
                                                           "duration",
                                                           "pose_source",
@@ -268,9 +269,9 @@ bool operator==(const Scenario& a, const Scenario& b) {
          a.world.map_options.post_size == b.world.map_options.post_size &&
          a.trajectory.name == b.trajectory.name && a.trajectory.params == b.trajectory.params &&
          a.controller.name == b.controller.name && a.controller.params == b.controller.params &&
-         a.T == b.T && a.duration == b.duration && a.pose_source == b.pose_source &&
-         same_pose(a.initial_offset, b.initial_offset) && a.backend == b.backend &&
-         a.model == b.model && a.limits.v_max == b.limits.v_max &&
+         a.controller.horizon == b.controller.horizon && a.T == b.T && a.duration == b.duration &&
+         a.pose_source == b.pose_source && same_pose(a.initial_offset, b.initial_offset) &&
+         a.backend == b.backend && a.model == b.model && a.limits.v_max == b.limits.v_max &&
          a.limits.w_max == b.limits.w_max && a.limits.accel == b.limits.accel &&
          a.limits.alpha == b.limits.alpha;
 }
@@ -427,6 +428,11 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
         s.controller.name = resolve_path(e.value, k, e.origin, e.from_set, ctx).string();
       else
         s.controller.name = e.value;
+    } else if (k == "controller.horizon") {
+      const double h = parse_number(e);
+      if (h < 1 || h > 1000 || h != std::floor(h))
+        fail(e, "expected a whole number from 1 to 1000, got '" + e.value + "'");
+      s.controller.horizon = static_cast<std::size_t>(h);
     } else if (k == "T") {
       s.T = parse_within(e, 0, 60, " s", true);
     } else if (k == "duration") {
@@ -678,6 +684,7 @@ std::string to_yaml(const Scenario& s) {
   out << YAML::EndMap;
   out << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "name" << YAML::Value << s.controller.name;
+  out << YAML::Key << "horizon" << YAML::Value << s.controller.horizon;
   for (const auto& [k, v] : s.controller.params) out << YAML::Key << k << YAML::Value << v;
   out << YAML::EndMap;
   out << YAML::Key << "T" << YAML::Value << num(s.T);

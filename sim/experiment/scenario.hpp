@@ -14,7 +14,8 @@
 //   world.map [none]: an ARIA 2D-Map file; its LINES become walls world.map_wall_height [0.5] m
 //     high, its DATA points posts world.map_post_size [0.05] m wide
 //   trajectory.name [square], trajectory.<param> (see sim/trajectory.hpp: size, speed)
-//   controller.name [lacr], controller.<param> (any name: the plugin host validates them)
+//   controller.name [lacr], controller.horizon [4] (reference points handed to compute(), 1 to
+//   1000), controller.<param> (any other name: the plugin host validates them)
 //   model.accel_limits, model.report, model.quantise [false], model.odometry_noise [0] sqrt(m),
 //     model.seed [1], model.step [0.01] s: the switches of --backend model
 //     (sim/robot/model_backend.hpp)
@@ -73,6 +74,7 @@ struct Scenario {
   struct ControllerSpec {
     std::string name = "lacr";                  // plugin name, or absolute path to a plugin
     std::map<std::string, std::string> params;  // controller.<name>: value as written
+    std::size_t horizon = 4;  // controller.horizon: reference points per compute() (the paper's 4)
   } controller;
   double T = 0.1;       // s, control period
   double duration = 0;  // s

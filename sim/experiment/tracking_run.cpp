@@ -105,6 +105,29 @@ void TrackingRun::interrupt() {
   status_ = RunStatus::interrupted;
 }
 
+void TrackingRun::fill_reference(double t) {
+  // The turn rate as the heading's change over a short step ahead: right-sided like velocity(),
+  // and exact to rounding on the built-ins' straight sides and arcs (constant rates).
+  constexpr double h = 1e-6;
+  const double T = config_.T;
+  ref_.resize(std::max<std::size_t>(config_.horizon, 1));
+  double held = reference_.initial_heading();
+  for (std::size_t k = 0; k < ref_.size(); ++k) {
+    const double tk = t + static_cast<double>(k) * T;
+    const Eigen::Vector2d p = reference_.position(tk), u = reference_.velocity(tk);
+    const Eigen::Vector2d u2 = reference_.velocity(tk + h);
+    tl_reference_point& r = ref_[k];
+    r.x = p.x(), r.y = p.y();
+    r.v = u.norm();
+    r.theta = r.v > 0 ? std::atan2(u.y(), u.x()) : held;
+    held = r.theta;
+    const double turn =
+        r.v > 0 && u2.norm() > 0 ? std::atan2(u.x() * u2.y() - u.y() * u2.x(), u.dot(u2)) : 0;
+    r.w = turn / h;
+    r.kappa = r.v > 0 ? r.w / r.v : 0;
+  }
+}
+
 std::optional<LogRow> TrackingRun::step() {
   if (done()) return std::nullopt;
   try {
@@ -147,6 +170,9 @@ std::optional<LogRow> TrackingRun::step() {
     }
     in.x = seen.x, in.y = seen.y, in.theta = seen.theta;
     in.v = seen_twist.v, in.w = seen_twist.w;
+    fill_reference(t);
+    in.horizon = ref_.size();
+    in.ref = ref_.data();
 
     // Wall time, counted on every backend; acted on only where the robot does not wait for it.
     const auto t0 = std::chrono::steady_clock::now();

@@ -6,6 +6,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "sim/core/backend.hpp"
 #include "sim/experiment/controller_plugin.hpp"
@@ -19,6 +20,7 @@ namespace tracklab {
 struct RunConfig {
   double T = 0.1;       // s, control period
   double duration = 0;  // s; the run computes round(duration / T) + 1 periods
+  std::size_t horizon = TRACKLAB_REF_HORIZON;  // reference points per compute(), >= 1
   PoseSource pose_source = PoseSource::odometry;
   Pose2 start_pose;  // where the odometry frame starts in the reference frame
   // What is sent is the controller's output clamped to these (sim/experiment/safety.hpp); the
@@ -102,7 +104,9 @@ class TrackingRun {
   Metrics metrics() const;
 
  private:
-  LogRow brake(LogRow row);  // a period of a fenced run's braking
+  LogRow brake(LogRow row);       // a period of a fenced run's braking
+  void fill_reference(double t);  // ref_ over the horizon from t
+  std::vector<tl_reference_point> ref_;
   Backend& backend_;
   Controller& controller_;
   const Trajectory& reference_;

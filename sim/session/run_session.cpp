@@ -137,6 +137,7 @@ PreparedRun prepare_run(const Scenario& scenario, const std::optional<fs::path>&
       compose({p0.x(), p0.y(), run.reference->initial_heading()}, s.initial_offset);
   run.config.T = s.T;
   run.config.duration = s.duration;
+  run.config.horizon = s.controller.horizon;
   run.config.pose_source = s.pose_source;
 
   // What needs no robot is checked before one is connected (and its motors enabled).

@@ -24,6 +24,10 @@ ctl_test_plugin(no_compute plugins/variants.c VARIANT_NO_COMPUTE)
 ctl_test_plugin(entry_null plugins/variants.c VARIANT_ENTRY_NULL)
 ctl_test_plugin(entry_throws plugins/faulty.cpp ENTRY_THROWS)
 ctl_test_plugin(entry_throws_other plugins/faulty.cpp ENTRY_THROWS_OTHER)
+# A plugin of the previous ABI version, built from a copy of its header (abi_v2/), which comes
+# before the tree's own on its include path.
+ctl_test_plugin(abi_v2 plugins/abi_v2.c)
+target_include_directories(ctl_plugin_abi_v2 BEFORE PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/abi_v2)
 # Not a shared library at all: dlopen must fail with a message, not crash.
 file(WRITE ${CTL_TEST_PLUGIN_DIR}/libtracklab_not_elf.so "this is not an ELF file\n")
 

@@ -78,8 +78,26 @@ TEST_F(Loader, NotASharedLibrary) {
 TEST_F(Loader, WrongAbiVersion) {
   const std::string expected =
       "wrong ABI version " + std::to_string(TRACKLAB_CONTROLLER_ABI_VERSION + 7) +
-      ", this host expects " + std::to_string(TRACKLAB_CONTROLLER_ABI_VERSION);
+      ", this host loads versions " + std::to_string(TRACKLAB_CONTROLLER_ABI_OLDEST) + " to " +
+      std::to_string(TRACKLAB_CONTROLLER_ABI_VERSION);
   expect_error([] { Controller::load(plugin("bad_abi")); }, {plugin("bad_abi"), expected});
+}
+
+// A plugin of ABI version 2 (built from that header) loads and computes from a version-3 input:
+// the fields it knows are where they were. Numbers chosen so each field counts once.
+TEST_F(Loader, AVersionTwoPluginRunsUnchanged) {
+  Controller c = Controller::load(plugin("abi_v2"));
+  EXPECT_EQ(c.abi_version(), 2u);
+  c.configure({}, 0.1, RobotLimits{1, 2});
+  tl_reference_point ref[6]{};
+  tl_controller_input in{};
+  in.n = 3, in.t = 0.3;
+  for (int k = 0; k < TRACKLAB_REF_HORIZON; ++k) in.x_ref[k] = 10 + k, in.y_ref[k] = 20 + k;
+  in.x = 1, in.y = 2, in.theta = 0.25, in.v = 0.5, in.w = 0.125;
+  in.horizon = 6, in.ref = ref;
+  const tl_controller_output out = c.compute(in);
+  EXPECT_EQ(out.v_cmd, 13 - 1 + 0.5);                 // x_ref[3] - x + v
+  EXPECT_EQ(out.w_cmd, 22 - 2 + 0.25 + 0.125 + 0.3);  // y_ref[2] - y + theta + w + t
 }
 
 TEST_F(Loader, MissingEntrySymbol) {
