@@ -41,7 +41,7 @@ using namespace tracklab::python;
 namespace tracklab::python {
 void bind_sweep(py::module_& m);  // sweep_bindings.cpp
 void bind_env(py::module_& m);    // env_bindings.cpp
-}
+}  // namespace tracklab::python
 
 namespace {
 
