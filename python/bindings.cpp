@@ -28,6 +28,7 @@
 #include "sim/session/backends.hpp"
 #include "sim/session/comparison.hpp"
 #include "sim/session/recording.hpp"
+#include "sim/session/report.hpp"
 #include "sim/session/run_session.hpp"
 
 namespace py = pybind11;
@@ -39,7 +40,8 @@ using namespace tracklab::python;
 
 namespace tracklab::python {
 void bind_sweep(py::module_& m);  // sweep_bindings.cpp
-}
+void bind_env(py::module_& m);    // env_bindings.cpp
+}  // namespace tracklab::python
 
 namespace {
 
@@ -172,6 +174,10 @@ py::dict compare(const std::string& title, const Scenario& base,
     });
     odometry = format_ise_table(c, false);
     truth = format_ise_table(c, true);
+    std::string label;
+    for (const std::string& n : names) label += (label.empty() ? "" : ",") + n;
+    // The page `tracklab compare` writes, when the caller keeps the folder.
+    c.files.push_back(write_report(out, comparison_report(c, label, base.trajectory.name, out)));
   }
   raise_pending(ctx);
   py::dict d;
@@ -307,7 +313,9 @@ class ServedSimulation {
 PYBIND11_MODULE(_core, m) {
   m.doc() = "tracklab's C++ session layer; use the tracklab package, not this module.";
   bind_controller_types(m);
+  bind_controller_api(m);
   bind_sweep(m);
+  bind_env(m);
 
   py::class_<Scenario>(m, "ScenarioData", "A loaded, validated scenario (C++ tracklab::Scenario).")
       .def("to_yaml", [](const Scenario& s) { return to_yaml(s); })

@@ -46,7 +46,7 @@ Input = _core.Input
 __all__ = [
     "Scenario", "Controller", "Param", "Input", "RunResult", "RunError", "Comparison",
     "Identification", "Server", "run", "compare", "identify", "controllers", "serve", "sweep",
-    "data_root",
+    "data_root", "Env", "VectorEnv", "Box", "OBS_FIELDS",
 ]
 
 
@@ -203,7 +203,9 @@ class Controller:
 
     Implement:
       reset()          back to the state after configure (runs must repeat exactly)
-      compute(inp)     inp is a tracklab.Input (n, t, x, y, theta, v, w, x_ref[4], y_ref[4]);
+      compute(inp)     inp is a tracklab.Input (n, t, x, y, theta, v, w, and over the
+                       reference horizon, inp.horizon long (controller.horizon, default 4):
+                       x_ref, y_ref, heading_ref, speed_ref, turn_rate_ref, curvature_ref);
                        return (v_cmd, w_cmd) or (v_cmd, w_cmd, v_ref, w_ref), m/s and rad/s.
                        An exception fails the run (RunError); a NaN is rejected by the host.
     """
@@ -259,6 +261,23 @@ def _controller_entry(c):
             raise ValueError(f"controller name {name!r}: must be a plain name, not a path")
         return name, c
     raise TypeError(f"expected a controller name, a tracklab.Controller subclass or instance, "
+                    f"got {c!r}")
+
+
+def _importable_name(c, what):
+    """A controller's name for work that may run in another process: a plugin's name, or
+    "python:module:Class" of a tracklab.Controller class (not an instance: each run makes its
+    own), which must be importable by that name."""
+    if isinstance(c, str):
+        return c
+    if isinstance(c, type) and issubclass(c, Controller):
+        module, qualname = c.__module__, c.__qualname__
+        if module == "__main__" or "<locals>" in qualname:
+            raise ValueError(f"{what}: controller class {qualname!r} must be defined at the top "
+                             f"level of an importable module (not in {module!r}): its runs "
+                             "import it in worker processes")
+        return f"python:{module}:{qualname}"
+    raise TypeError(f"{what}: expected a controller name or a tracklab.Controller subclass, "
                     f"got {c!r}")
 
 
@@ -612,3 +631,4 @@ def serve(listen="127.0.0.1:8101", *, duration=None, robots=1, speed=1.0, profil
 
 
 from ._sweep import sweep  # noqa: E402
+from ._env import Env, VectorEnv, Box, OBS_FIELDS  # noqa: E402

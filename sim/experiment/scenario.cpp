@@ -268,6 +268,11 @@ const std::vector<Key>& scenario_keys() {
                              ? resolve_path(e.value, e.key, e.origin, e.from_set, ctx).string()
                              : e.value),
        TRACKLAB_WRITE(s.controller.name)},
+      {"controller.horizon",
+       TRACKLAB_READ(const double h = parse_number(e); if (h < 1 || h > 1000 || h != std::floor(h))
+                         fail(e, "expected a whole number from 1 to 1000, got '" + e.value + "'");
+                     s.controller.horizon = static_cast<std::size_t>(h)),
+       TRACKLAB_WRITE(std::to_string(s.controller.horizon))},
       {"T", TRACKLAB_READ(s.T = parse_within(e, 0, 60, " s", true)), TRACKLAB_NUMBER(T)},
       {"duration", TRACKLAB_READ(s.duration = parse_within(e, 0, 1e6, " s", true)),
        TRACKLAB_NUMBER(duration)},
@@ -680,7 +685,7 @@ std::string to_yaml(const Scenario& s) {
     if (k.path == "trajectory.name")
       for (const auto& [name, value] : s.trajectory.params)
         section({"trajectory"})[name] = format_number(value);
-    if (k.path == "controller.name")
+    if (k.path == "controller.horizon")
       for (const auto& [name, value] : s.controller.params) section({"controller"})[name] = value;
   }
   YAML::Emitter out;

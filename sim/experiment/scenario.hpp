@@ -54,6 +54,7 @@ struct Scenario {
   struct ControllerSpec {
     std::string name = "lacr";                  // plugin name, or absolute path to a plugin
     std::map<std::string, std::string> params;  // controller.<name>: value as written
+    std::size_t horizon = 4;  // controller.horizon: reference points per compute() (the paper's 4)
   } controller;
   double T = 0.1;       // s, control period
   double duration = 0;  // s
