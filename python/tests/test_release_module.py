@@ -18,6 +18,10 @@ def test_release_build_module_imports(tmp_path):
     release = build.rstrip("/") + "-release-module"
     flags = os.environ.get("TRACKLAB_CONFIG_CXX_FLAGS", "")
     launcher = os.environ.get("TRACKLAB_CXX_LAUNCHER", "")
+    # Without ccache every object is compiled again: at -O0, a third of the -O2 time. What fails
+    # is pybind11's -flto (from the Release build type, not these flags) meeting the linker.
+    if not launcher:
+        flags = "-O0"
     configure = ["cmake", "-S", source, "-B", release, "-DCMAKE_BUILD_TYPE=Release",
                  f"-DCMAKE_CXX_FLAGS_RELEASE={flags}", f"-DCMAKE_C_FLAGS_RELEASE={flags}",
                  f"-DCMAKE_CXX_COMPILER_LAUNCHER={launcher}",
