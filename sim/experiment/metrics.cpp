@@ -1,5 +1,6 @@
 #include "sim/experiment/metrics.hpp"
 
+#include "sim/core/angle.hpp"
 #include "sim/core/format.hpp"
 
 #include <algorithm>
@@ -11,7 +12,8 @@ namespace tracklab {
 namespace {
 
 bool finite(const MeasuredState& m) {
-  return m.position.allFinite() && std::isfinite(m.v) && std::isfinite(m.w);
+  return m.position.allFinite() && std::isfinite(m.v) && std::isfinite(m.w) &&
+         std::isfinite(m.theta);
 }
 
 ErrorComponents trapezoid(const ErrorComponents& a, const ErrorComponents& b, double dt) {
@@ -48,6 +50,8 @@ MetricsAccumulator::Errors MetricsAccumulator::errors(const MetricsSample& s,
   Errors r;
   r.e = {s.ref.x() - m.position.x(), s.ref.y() - m.position.y(), s.v_ref - m.v, s.w_ref - m.w};
   r.pos_sq = r.e.e_x * r.e.e_x + r.e.e_y * r.e.e_y;
+  const double e_theta = wrap_to_pi(s.theta_ref - m.theta);
+  r.heading_sq = e_theta * e_theta;
   return r;
 }
 
@@ -57,6 +61,7 @@ void MetricsAccumulator::accumulate(Sums& sums, const Errors& prev, const Errors
   sums.abs += trapezoid(map(prev.e, absolute, 0), map(cur.e, absolute, 0), dt);
   sums.tabs += trapezoid(map(prev.e, time_abs, t0), map(cur.e, time_abs, t1), dt);
   sums.pos_sq += 0.5 * dt * (prev.pos_sq + cur.pos_sq);
+  sums.heading_sq += 0.5 * dt * (prev.heading_sq + cur.heading_sq);
   sums.max_pos = std::max(sums.max_pos, std::sqrt(cur.pos_sq));
 }
 
@@ -68,20 +73,22 @@ ErrorIndices MetricsAccumulator::finish(const Sums& sums, const Errors& first, d
   if (t_f == 0) {  // a single sample: the averages' limit as t_f -> 0
     r.ise = map(first.e, square, 0);
     r.rms_position_error = std::sqrt(first.pos_sq);
+    r.rms_heading_error = std::sqrt(first.heading_sq);
     return r;
   }
   r.ise = map(sums.sq, divide, t_f);
   r.iae = sums.abs;
   r.itae = sums.tabs;
   r.rms_position_error = std::sqrt(sums.pos_sq / t_f);
+  r.rms_heading_error = std::sqrt(sums.heading_sq / t_f);
   return r;
 }
 
 void MetricsAccumulator::add(const MetricsSample& s) {
   const std::string where = "metrics: sample " + std::to_string(n_);
   if (!std::isfinite(s.t) || !s.ref.allFinite() || !std::isfinite(s.v_ref) ||
-      !std::isfinite(s.w_ref) || !std::isfinite(s.v_cmd) || !std::isfinite(s.w_cmd) ||
-      !finite(s.seen) || (s.truth && !finite(*s.truth)))
+      !std::isfinite(s.w_ref) || !std::isfinite(s.theta_ref) || !std::isfinite(s.v_cmd) ||
+      !std::isfinite(s.w_cmd) || !finite(s.seen) || (s.truth && !finite(*s.truth)))
     throw std::runtime_error(where + " (t = " + std::to_string(s.t) + "): non-finite value");
   if (n_ > 0 && !(s.t > prev_.t))
     throw std::runtime_error(where + ": t = " + std::to_string(s.t) +
@@ -158,6 +165,8 @@ std::string metrics_to_json(const Metrics& m) {
        both([&](const ErrorIndices& i) { return num(i.rms_position_error); }) + ",\n";
   j += "  \"max_position_error\": " +
        both([&](const ErrorIndices& i) { return num(i.max_position_error); }) + ",\n";
+  j += "  \"rms_heading_error\": " +
+       both([&](const ErrorIndices& i) { return num(i.rms_heading_error); }) + ",\n";
   j += "  \"control_effort\": {\"v\": " + num(m.effort_v) + ", \"w\": " + num(m.effort_w) +
        ", \"dv\": " + num(m.effort_dv) + ", \"dw\": " + num(m.effort_dw) + "},\n";
   j += "  \"collisions\": " + std::to_string(m.collisions) + ",\n";
@@ -174,7 +183,9 @@ std::string metrics_to_json(const Metrics& m) {
   j += "  \"t_f\": " + num(m.t_f) + ",\n";
   j += "  \"units\": {\"ise\": " + units("m^2", "m^2/s^2", "rad^2/s^2") +
        ", \"iae\": " + units("m s", "m", "rad") + ", \"itae\": " + units("m s^2", "m s", "rad s") +
-       ", \"rms_position_error\": \"m\", \"max_position_error\": \"m\", \"control_effort\": "
+       ", \"rms_position_error\": \"m\", \"max_position_error\": \"m\", \"rms_heading_error\": "
+       "\"rad\", "
+       "\"control_effort\": "
        "{\"v\": \"m^2/s^2\", \"w\": \"rad^2/s^2\", \"dv\": \"m^2/s^2\", \"dw\": \"rad^2/s^2\"}, "
        "\"collisions\": \"count\", \"t_f\": \"s\", \"safety\": {\"clamped_time\": \"s\", "
        "\"longest_clamped\": \"s\", \"longest_clamped_from\": \"s\", \"peak_v_cmd\": \"m/s\", "

@@ -8,6 +8,8 @@
 //   itae int t |e| dt                                m s^2, m s^2, m s, rad s
 //   rms_position_error  sqrt((1/t_f) int (e_x^2 + e_y^2) dt)   m
 //   max_position_error  max over samples of |(e_x, e_y)|       m
+//   rms_heading_error   sqrt((1/t_f) int wrap(theta_ref - theta)^2 dt)   rad, theta_ref the
+//                       reference's direction of travel, the difference wrapped to (-pi, pi]
 //   control_effort  v, w: (1/t_f) int v_cmd^2 dt, (1/t_f) int w_cmd^2 dt  (m^2/s^2, rad^2/s^2)
 //                   dv, dw: sum over samples of (v_cmd(n) - v_cmd(n-1))^2  (m^2/s^2, rad^2/s^2)
 // With a single sample (t_f = 0) the averages are that sample's values (their limit); integrals
@@ -26,6 +28,7 @@ namespace tracklab {
 struct MeasuredState {
   Eigen::Vector2d position = Eigen::Vector2d::Zero();  // m
   double v = 0, w = 0;                                 // m/s, rad/s
+  double theta = 0;                                    // rad, heading
 };
 
 // One control period's signals.
@@ -33,6 +36,7 @@ struct MetricsSample {
   double t = 0;                                   // s
   Eigen::Vector2d ref = Eigen::Vector2d::Zero();  // x_ref, y_ref, m
   double v_ref = 0, w_ref = 0;                    // x1ez, x3ez: m/s, rad/s
+  double theta_ref = 0;                           // rad, the reference's direction of travel
   double v_cmd = 0, w_cmd = 0;                    // commands sent: m/s, rad/s
   MeasuredState seen;                             // what the controller saw
   std::optional<MeasuredState> truth;             // ground truth, when the backend has it
@@ -49,6 +53,7 @@ struct ErrorIndices {
   ErrorComponents ise, iae, itae;
   double rms_position_error = 0;  // m
   double max_position_error = 0;  // m
+  double rms_heading_error = 0;   // rad
 };
 
 // The result written to metrics.json.
@@ -84,11 +89,11 @@ class MetricsAccumulator {
  private:
   struct Sums {
     ErrorComponents sq, abs, tabs;
-    double pos_sq = 0, max_pos = 0;
+    double pos_sq = 0, max_pos = 0, heading_sq = 0;
   };
   struct Errors {
     ErrorComponents e;
-    double pos_sq = 0;
+    double pos_sq = 0, heading_sq = 0;
   };
   static Errors errors(const MetricsSample& s, const MeasuredState& m);
   static void accumulate(Sums& sums, const Errors& prev, const Errors& cur, double t0, double t1,

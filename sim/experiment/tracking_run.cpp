@@ -79,7 +79,8 @@ TrackingRun::TrackingRun(Backend& backend, Controller& controller, const Traject
       reference_(reference),
       config_(config),
       limiter_(config.limits),
-      deadline_(config.deadline > 0 ? config.deadline : config.T, config.deadline_misses) {
+      deadline_(config.deadline > 0 ? config.deadline : config.T, config.deadline_misses),
+      heading_ref_(reference.initial_heading()) {
   if (!finite_positive(config.T))
     throw std::runtime_error("T: the control period must be a positive number of seconds");
   if (!finite_positive(config.duration))
@@ -183,9 +184,13 @@ std::optional<LogRow> TrackingRun::step() {
     s.ref = {row.x_ref, row.y_ref};
     s.v_ref = row.v_ref, s.w_ref = row.w_ref;
     s.v_cmd = row.v_cmd, s.w_cmd = row.w_cmd;
-    s.seen = {Eigen::Vector2d(row.x, row.y), row.v, row.w};
+    s.seen = {Eigen::Vector2d(row.x, row.y), row.v, row.w, row.theta};
     if (truth)
-      s.truth = MeasuredState{Eigen::Vector2d(row.x_true, row.y_true), row.v_true, row.w_true};
+      s.truth = MeasuredState{Eigen::Vector2d(row.x_true, row.y_true), row.v_true, row.w_true,
+                              row.theta_true};
+    const Eigen::Vector2d ref_velocity = reference_.velocity(t);
+    if (ref_velocity.norm() > 1e-9) heading_ref_ = std::atan2(ref_velocity.y(), ref_velocity.x());
+    s.theta_ref = heading_ref_;
     s.contact = row.contact == 1;
     metrics_.add(s);
 

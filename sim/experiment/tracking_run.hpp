@@ -117,6 +117,7 @@ class TrackingRun {
   double peak_v_ = 0, peak_w_ = 0;
   std::optional<double> fence_margin_;  // the smallest seen
   double braking_since_ = -1;           // s: when the fence was left; < 0 while inside
+  double heading_ref_ = 0;  // rad: the reference's direction of travel, held while it stands
 };
 
 }  // namespace tracklab

@@ -197,6 +197,27 @@ double json_number(const std::string& json, const std::string& after, const std:
   return std::strtod(json.c_str() + at + key.size() + 4, nullptr);
 }
 
+TEST(Metrics, HeadingErrorIsWrappedAndTruthSeparate) {
+  // Reference heading 3 rad, the robot's (truth) -3 rad: the wrapped difference is
+  // 6 - 2 pi = -0.2832 rad, not 6 rad; odometry heading 2.5 rad: 0.5 rad. Constant over 10 s,
+  // so each RMS is its magnitude (trapezoid exact on constants).
+  MetricsAccumulator acc;
+  for (int n = 0; n <= 100; ++n) {
+    MetricsSample m;
+    m.t = n * kT;
+    m.theta_ref = 3;
+    m.seen.theta = 2.5;
+    m.truth = MeasuredState{};
+    m.truth->theta = -3;
+    acc.add(m);
+  }
+  const Metrics m = acc.result();
+  EXPECT_NEAR(m.odometry.rms_heading_error, 0.5, kTol);
+  ASSERT_TRUE(m.truth.has_value());
+  EXPECT_NEAR(m.truth->rms_heading_error, 2 * kPi - 6, kTol);
+  EXPECT_NE(metrics_to_json(m).find("\"rms_heading_error\": {\"truth\": "), std::string::npos);
+}
+
 TEST(MetricsJson, ShapeValuesAndUnits) {
   Signals s;
   s.ex = [](double) { return 0.1; };
