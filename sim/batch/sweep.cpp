@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <limits>
 #include <mutex>
 #include <set>
 #include <sstream>
@@ -43,6 +44,7 @@ void add_indices(std::map<std::string, double>& out, const std::string& source,
   add_components(out, "itae." + source, i.itae);
   out["rms_position_error." + source] = i.rms_position_error;
   out["max_position_error." + source] = i.max_position_error;
+  out["rms_heading_error." + source] = i.rms_heading_error;
 }
 
 // A number as runs.csv and the wire write it: shortest round-trip digits, empty when not finite.
@@ -370,6 +372,7 @@ std::map<std::string, double> flatten_metrics(const Metrics& m) {
   out["control_effort.dv"] = m.effort_dv;
   out["control_effort.dw"] = m.effort_dw;
   out["collisions"] = static_cast<double>(m.collisions);  // so a sweep or tune can count them
+  out["safety.clamped_time"] = m.clamped_time;            // s of the command changed by the caps
   out["samples"] = static_cast<double>(m.samples);
   out["t_f"] = m.t_f;
   return out;
@@ -555,6 +558,11 @@ SweepRow row_from_text(const std::string& text, const SweepPoint& point) {
   return row;
 }
 
+void check_sweep(const SweepSpec& spec) {
+  const SweepSpec resolved = resolve_spec(spec);
+  check_points(resolved, expand(resolved));
+}
+
 SweepResult run_sweep(const SweepSpec& input, const SweepOptions& options, PointRunner& runner) {
   const SweepSpec spec = resolve_spec(input);
   const std::vector<SweepPoint> points = expand(spec);
@@ -655,10 +663,84 @@ SweepResult run_sweep(const SweepSpec& input, const SweepOptions& options, Point
   }
   write_file_atomically(out / "summary.csv", summary_csv(result.summary));
   result.files.push_back((out / "summary.csv").string());
+  if (spec.controllers.size() > 1) {
+    result.paired = paired_differences(spec, result.rows, headline_metrics(result.summary));
+    std::string csv = csv_line({"controller", "baseline", "metric", "pairs", "failures",
+                                "mean_difference", "ci_lo", "ci_hi", "n", "w_plus", "p", "exact"});
+    for (const SweepPaired& p : result.paired)
+      csv += csv_line({controller_label(p.controller), controller_label(p.baseline), p.metric,
+                       std::to_string(p.pairs), std::to_string(p.failures), cell(p.mean_difference),
+                       cell(p.ci.lo), cell(p.ci.hi), std::to_string(p.test.n), cell(p.test.w_plus),
+                       cell(p.test.p), p.test.exact ? "true" : "false"});
+    write_file_atomically(out / "paired.csv", csv);
+    result.files.push_back((out / "paired.csv").string());
+  }
   if (options.plots)
     for (const fs::path& f : draw_figures(spec, result.rows, result.summary, out))
       result.files.push_back(f.string());
   return result;
+}
+
+std::vector<SweepPaired> paired_differences(const SweepSpec& spec,
+                                            const std::vector<SweepRow>& rows,
+                                            const std::vector<std::string>& metrics) {
+  std::vector<SweepPaired> out;
+  if (spec.controllers.size() < 2) return out;
+  const std::string& base = spec.controllers.front();
+  // (grid point, sample) -> row, per controller.
+  std::map<std::string, std::map<std::pair<std::size_t, std::size_t>, const SweepRow*>> by;
+  for (const SweepRow& r : rows) by[r.point.controller][{r.point.grid_point, r.point.sample}] = &r;
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  const auto value = [&](const SweepRow& r, const std::string& m) {
+    if (r.status != "complete") return inf;
+    const auto it = r.metrics.find(m);
+    return it == r.metrics.end() ? inf : it->second;
+  };
+  for (std::size_t c = 1; c < spec.controllers.size(); ++c)
+    for (const std::string& m : metrics) {
+      SweepPaired p;
+      p.controller = spec.controllers[c], p.baseline = base, p.metric = m;
+      std::vector<double> d, both;
+      for (const auto& [key, row] : by[p.controller]) {
+        const auto other = by[base].find(key);
+        if (other == by[base].end()) continue;
+        const double x = value(*row, m), y = value(*other->second, m);
+        ++p.pairs;
+        const bool fx = !std::isfinite(x), fy = !std::isfinite(y);
+        p.failures += fx || fy;
+        d.push_back(fx && fy ? 0 : fx ? inf : fy ? -inf : x - y);
+        if (!fx && !fy) both.push_back(x - y);
+      }
+      double sum = 0;
+      for (double v : both) sum += v;
+      p.mean_difference = both.empty() ? std::nan("") : sum / static_cast<double>(both.size());
+      p.ci = bootstrap_mean(both, spec.seed + c);
+      p.test = wilcoxon_signed_rank(d);
+      out.push_back(std::move(p));
+    }
+  return out;
+}
+
+std::string format_paired(const std::vector<SweepPaired>& paired) {
+  std::ostringstream out;
+  char buf[320];
+  std::string last;
+  for (const SweepPaired& p : paired) {
+    if (p.controller != last) {
+      std::snprintf(buf, sizeof buf,
+                    "%s - %s, paired on the same robots (%zu pairs, %zu with a failure):\n"
+                    "  %-28s %11s %25s %10s\n",
+                    controller_label(p.controller).c_str(), controller_label(p.baseline).c_str(),
+                    p.pairs, p.failures, "metric", "mean diff", "95 % bootstrap CI", "Wilcoxon p");
+      out << buf;
+      last = p.controller;
+    }
+    std::snprintf(buf, sizeof buf, "  %-28s %11.4g   [%10.4g, %10.4g] %10.3g%s\n", p.metric.c_str(),
+                  p.mean_difference, p.ci.lo, p.ci.hi, p.test.p, p.test.p < 0.05 ? " *" : "");
+    out << buf;
+  }
+  if (!paired.empty()) out << "  (* p < 0.05, one test per metric, not corrected for several)\n";
+  return out.str();
 }
 
 std::string format_summary(const std::vector<SweepSummary>& summary,

@@ -127,16 +127,32 @@ struct SweepSummary {
   std::map<std::string, Summary> metrics;
 };
 
+// One controller against the sweep's first on one metric, over the runs that met the same grid
+// point and sample (the same robot): the paired difference (controller - baseline).
+struct SweepPaired {
+  std::string controller, baseline, metric;
+  std::size_t pairs = 0;       // points both ran
+  std::size_t failures = 0;    // of those, where either failed (a failure is +-inf in the test)
+  double mean_difference = 0;  // over pairs where both completed
+  Interval ci;                 // 95 % bootstrap of that mean, seeded from the sweep's seed
+  SignedRankTest test;         // Wilcoxon signed-rank on every pair
+};
+
 struct SweepResult {
   std::vector<SweepRow> rows;  // sorted by index
   std::vector<SweepSummary> summary;
-  std::vector<std::string> files;  // what was written
-  bool complete = false;           // every point ran (none missing after a stop)
+  std::vector<SweepPaired> paired;  // with several controllers: each against the first
+  std::vector<std::string> files;   // what was written
+  bool complete = false;            // every point ran (none missing after a stop)
 };
 
 // The spec as run_sweep runs it and writes it to sweep.yaml: validated, config made absolute,
 // controllers filled in with the config's own when none was given. Throws std::invalid_argument.
 SweepSpec resolve_spec(const SweepSpec& spec);
+
+// What run_sweep refuses before any run, alone: resolve_spec and every point's scenario and
+// controller parameters. Throws std::invalid_argument naming the point.
+void check_sweep(const SweepSpec& spec);
 
 // The whole sweep on resolve_spec(spec): refuses a bad spec before any run (every point's scenario
 // is loaded and its controller parameters checked), writes sweep.yaml first, appends each row to
@@ -149,6 +165,14 @@ SweepResult run_sweep(const SweepSpec& spec, const SweepOptions& options, PointR
 // The metrics the printed table and the distribution figure show: ise e_x, e_y, e_v, e_w and the
 // maximum position error, against ground truth when the runs have it.
 std::vector<std::string> headline_metrics(const std::vector<SweepSummary>& summary);
+
+// The paired differences of `metrics` for every controller after the first against the first.
+std::vector<SweepPaired> paired_differences(const SweepSpec& spec,
+                                            const std::vector<SweepRow>& rows,
+                                            const std::vector<std::string>& metrics);
+
+// Their table as printed beside the summary.
+std::string format_paired(const std::vector<SweepPaired>& paired);
 
 // The printed table: per controller, each metric's mean, sd, median, p5, p95, worst, failures.
 std::string format_summary(const std::vector<SweepSummary>& summary,

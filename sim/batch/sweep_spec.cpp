@@ -331,6 +331,7 @@ struct Reader {
   std::string name;
   fs::path base_dir;
   std::map<std::string, std::string> axis_origins;  // varied key -> "FILE:LINE", for duplicates
+  std::set<std::string> skip;                       // keys the caller reads (a bench task's name)
 
   std::string at(const YAML::Mark& mark) const {
     return name + ":" + std::to_string(mark.line + 1);
@@ -446,6 +447,7 @@ struct Reader {
     for (const auto& kv : root) {
       const std::string& key = scalar(kv.first, "(top level)", "a plain key");
       const std::string where = at(kv.first) + ": " + key;
+      if (skip.count(key)) continue;
       if (!contains(kSpecKeys, key))
         fail(where,
              "unknown key (expected config, controllers, grid, random, samples, seed, set "
@@ -576,14 +578,19 @@ SweepSpec parse_sweep_spec(std::string_view yaml, const std::string& name,
                              ": YAML syntax error: " + e.msg);
   }
   try {
-    Reader reader{name, base_dir, {}};
-    SweepSpec spec = reader.read(root);
-    validate(spec);  // what is left: the run count
-    return spec;
+    return parse_sweep_spec_node(root, name, base_dir);
   } catch (const std::invalid_argument& e) {
     const std::string what = e.what();
     throw std::runtime_error(what.starts_with(name + ":") ? what : name + ": " + what);
   }
+}
+
+SweepSpec parse_sweep_spec_node(const YAML::Node& node, const std::string& name,
+                                const fs::path& base_dir, const std::set<std::string>& skip) {
+  Reader reader{name, base_dir, {}, skip};
+  SweepSpec spec = reader.read(node);
+  validate(spec);  // what is left: the run count
+  return spec;
 }
 
 SweepSpec load_sweep_spec(const fs::path& file) {

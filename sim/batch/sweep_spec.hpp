@@ -12,10 +12,15 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <set>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
+
+namespace YAML {
+class Node;
+}
 
 namespace tracklab::session {
 
@@ -79,6 +84,12 @@ SweepSpec load_sweep_spec(const std::filesystem::path& file);
 // The same from text; `name` stands for the file in messages, `base_dir` resolves config.
 SweepSpec parse_sweep_spec(std::string_view yaml, const std::string& name,
                            const std::filesystem::path& base_dir = {});
+
+// The same from a map inside a larger file (a benchmark suite's task), errors at its lines;
+// the keys in `skip` are the caller's and left alone. Throws std::invalid_argument.
+SweepSpec parse_sweep_spec_node(const YAML::Node& node, const std::string& name,
+                                const std::filesystem::path& base_dir,
+                                const std::set<std::string>& skip = {});
 
 // The spec with every default written out, as load_sweep_spec reads it (sweep.yaml).
 std::string to_yaml(const SweepSpec& spec);

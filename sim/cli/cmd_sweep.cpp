@@ -127,6 +127,7 @@ int sweep_command(const SweepArgs& a) {
   std::size_t failed = 0;
   for (const SweepRow& r : result.rows) failed += r.status != "complete";
   std::fputs(format_summary(result.summary, headline_metrics(result.summary)).c_str(), stdout);
+  std::fputs(format_paired(result.paired).c_str(), stdout);
   std::printf("outputs: %s/{sweep.yaml,runs.csv,summary.csv} (every metric in summary.csv)\n",
               a.out.c_str());
   for (const std::string& f : result.files)
@@ -136,7 +137,8 @@ int sweep_command(const SweepArgs& a) {
   ReportSection section;
   section.title = "Summary over " + std::to_string(result.rows.size()) + " runs" +
                   (failed ? " (" + std::to_string(failed) + " failed)" : "");
-  section.text = format_summary(result.summary, headline_metrics(result.summary));
+  section.text = format_summary(result.summary, headline_metrics(result.summary)) +
+                 format_paired(result.paired);
   for (const std::string& f : result.files)
     if (f.ends_with(".png") || f.ends_with(".svg")) section.figures.emplace_back(f);
   section.scenarios.emplace_back("sweep.yaml", read_text_file(out / "sweep.yaml"));
@@ -147,8 +149,8 @@ int sweep_command(const SweepArgs& a) {
   } catch (const std::exception&) {
     // run_sweep resolved the same spec: this cannot fail after it, and the page does without.
   }
-  for (const char* f : {"sweep.yaml", "runs.csv", "summary.csv"})
-    section.links.emplace_back(f, out / f);
+  for (const char* f : {"sweep.yaml", "runs.csv", "summary.csv", "paired.csv"})
+    if (fs::exists(out / f)) section.links.emplace_back(f, out / f);
   Report report;
   report.title = "tracklab sweep: " + a.out;
   report.summary =

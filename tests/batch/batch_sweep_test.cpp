@@ -320,6 +320,41 @@ TEST(Sweep, SummaryMatchesStatisticsComputedFromRunsCsv) {
     EXPECT_NEAR(std::stod(runs[i][column(rh, "t_f")]), 4.0, 1e-9);
 }
 
+TEST(Sweep, PairedDifferencesAgainstTheFirstControllerFromRunsCsv) {
+  TempDir tmp("tracklab_sweep");
+  SweepSpec spec = small_spec();
+  spec.samples = 3;  // 2 x 2 x 3: 6 pairs, each the same gain and the same random floor
+  const SweepResult r = sweep(spec, tmp / "s", 2);
+  ASSERT_TRUE(r.complete);
+  const auto runs = read_csv(tmp / "s" / "runs.csv");
+  const auto& h = runs[0];
+  const std::string metric = "max_position_error.truth";
+  // Pairs by (gain, seed): the seed is the sample's, shared by both controllers.
+  std::map<std::pair<std::string, std::string>, double> base, other;
+  for (std::size_t i = 1; i < runs.size(); ++i) {
+    auto& into = runs[i][column(h, "controller")] == "lacr" ? base : other;
+    into[{runs[i][column(h, "controller.k_x")], runs[i][column(h, "seed")]}] =
+        std::stod(runs[i][column(h, metric)]);
+  }
+  ASSERT_EQ(base.size(), 6u);
+  std::vector<double> d;
+  for (const auto& [key, v] : other) d.push_back(v - base.at(key));
+  double mean = 0;
+  for (double x : d) mean += x / 6;
+  const SweepPaired* p = nullptr;
+  for (const SweepPaired& q : r.paired)
+    if (q.metric == metric) p = &q;
+  ASSERT_NE(p, nullptr);
+  EXPECT_EQ(p->controller, "lacr-kinematic");
+  EXPECT_EQ(p->baseline, "lacr");
+  EXPECT_EQ(p->pairs, 6u);
+  EXPECT_NEAR(p->mean_difference, mean, 1e-12 * std::max(std::abs(mean), 1e-300));
+  EXPECT_LE(p->ci.lo, p->mean_difference);
+  EXPECT_GE(p->ci.hi, p->mean_difference);
+  EXPECT_EQ(p->test.p, wilcoxon_signed_rank(d).p);
+  EXPECT_TRUE(fs::exists(tmp / "s" / "paired.csv"));
+}
+
 TEST(Sweep, RowsSurviveTheWireExactly) {
   SweepPoint p;
   p.index = 7;
