@@ -1,6 +1,6 @@
-# Many runs: sweep specs, the sweep engine and its runs table, statistics, tuning, MPI ranks.
+# Many runs: sweep specs, benchmark suites, the sweep engine and its runs table, statistics, tuning, MPI ranks.
 add_library(tracklab_batch STATIC sweep_spec.cpp statistics.cpp runs_table.cpp sweep.cpp
-  point_process.cpp tune.cpp)
+  point_process.cpp tune.cpp bench.cpp)
 # NLopt (Debian's libnlopt-cxx-dev) for `tracklab tune`.
 pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET GLOBAL nlopt_cxx)
 target_link_libraries(tracklab_batch
