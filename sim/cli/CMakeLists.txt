@@ -1,6 +1,6 @@
 # The `tracklab` command: option parsing and printing over the session layer, one file per
 # subcommand (cmd_<name>.cpp defining add_<name>_command, listed in TRACKLAB_COMMANDS).
-set(TRACKLAB_COMMANDS identify run compare sweep tune reproduce controllers plot serve robot
+set(TRACKLAB_COMMANDS identify run compare sweep tune bench reproduce controllers plot serve robot
                       excite calibrate replay)
 set(command_list "")
 set(cli_sources main.cpp options.cpp workers.cpp)

@@ -10,6 +10,7 @@ void add_run_command(CLI::App& app);          // cmd_run.cpp: one scenario, one 
 void add_compare_command(CLI::App& app);      // cmd_compare.cpp: one scenario, many controllers
 void add_sweep_command(CLI::App& app);        // cmd_sweep.cpp: many runs over a grid or at random
 void add_tune_command(CLI::App& app);         // cmd_tune.cpp: gains searched with NLopt
+void add_bench_command(CLI::App& app);        // cmd_bench.cpp: a suite, a leaderboard, statistics
 void add_reproduce_command(CLI::App& app);    // cmd_reproduce.cpp: the paper's tables
 void add_controllers_command(CLI::App& app);  // cmd_controllers.cpp: list plugins and parameters
 void add_plot_command(CLI::App& app);         // cmd_plot.cpp: redraw a run's figures
