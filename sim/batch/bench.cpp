@@ -716,27 +716,31 @@ BenchResult run_bench(const BenchSpec& spec, const BenchOptions& options, PointR
     const std::string base = baseline_of(spec).name;
     // Per task, each controller's score against the baseline with its interval.
     render::LinePlot plot;
-    plot.title = "Score per task against " + base + " (ratio of RMS position error; 95 % CI)";
+    plot.title = "Score per task against " + base + " (ratio of RMS position error, 95 % CI)";
     plot.xlabel = "task (number, as in the per-task table)";
-    plot.ylabel = "score (1: as " + base + ")";
-    plot.log_y = true;
+    plot.ylabel = "score (1: as " + base + ", lower is better)";
+    const double n_tasks = static_cast<double>(spec.suite.tasks.size());
+    plot.curves.push_back({base, {0.5, n_tasks + 0.5}, {1, 1}, false});
+    const double others = static_cast<double>(spec.entries.size() - 1);
+    double k = 0;  // each controller's points a little to the side of the task's number
     for (const BenchEntry& e : spec.entries) {
       if (e.name == base) continue;
-      render::PlotCurve mid{e.name, {}, {}, true}, lo{e.name + " 95 % CI", {}, {}, true},
-          hi{"", {}, {}, true};
+      const double dx = others > 1 ? 0.3 * (k / (others - 1) - 0.5) : 0;
+      k += 1;
+      render::PlotCurve mid{e.name, {}, {}, true}, ci{e.name + " 95 % CI", {}, {}, false};
       for (std::size_t t = 0; t < spec.suite.tasks.size(); ++t)
         for (const PairedComparison& c : result.comparisons)
           if (c.entry == e.name && c.against == base && c.task == spec.suite.tasks[t].name) {
-            const double x = static_cast<double>(t + 1);
+            const double x = static_cast<double>(t + 1) + dx;
             mid.x.push_back(x), mid.y.push_back(c.score);
-            lo.x.push_back(x), lo.y.push_back(c.score_ci.lo);
-            hi.x.push_back(x), hi.y.push_back(c.score_ci.hi);
+            // A vertical segment per task, split from the next by a NaN.
+            ci.x.insert(ci.x.end(), {x, x, x});
+            ci.y.insert(ci.y.end(), {c.score_ci.lo, c.score_ci.hi, std::nan("")});
           }
       plot.curves.push_back(std::move(mid));
-      plot.curves.push_back(std::move(lo));
-      plot.curves.push_back(std::move(hi));
+      plot.curves.push_back(std::move(ci));
     }
-    if (!plot.curves.empty())
+    if (spec.entries.size() > 1)
       for (const fs::path& f : render::write_line_plot(plot, out / "scores"))
         result.files.push_back(f.string());
     // The distribution of the score metric per controller over every run.
