@@ -476,8 +476,11 @@ void analyse_bench(const BenchSpec& spec, BenchResult& r, double level) {
   std::stable_sort(
       r.leaderboard.begin(), r.leaderboard.end(),
       [](const LeaderboardRow& x, const LeaderboardRow& y) { return x.score < y.score; });
-  // Ranks: an entry shares the rank of the one above unless the stratified bootstrap interval of
-  // its overall log ratio to that one lies wholly above zero.
+  // Ranks: an entry shares the rank of the one above unless it is significantly worse than that
+  // one on at least one task (Holm-adjusted Wilcoxon) and the stratified bootstrap interval of
+  // its overall log ratio to it lies wholly above zero. Both: the exact test guards against the
+  // percentile bootstrap's too narrow intervals on a few samples, the interval against one bad
+  // task deciding the overall order.
   for (std::size_t i = 0; i < r.leaderboard.size(); ++i) {
     if (i == 0) {
       r.leaderboard[i].rank = 1;
@@ -489,7 +492,12 @@ void analyse_bench(const BenchSpec& spec, BenchResult& r, double level) {
         groups,
         fnv1a("rank\n" + r.leaderboard[i].entry + "\n" + r.leaderboard[i - 1].entry, spec.seed),
         2000, 1 - level);
-    r.leaderboard[i].rank = li.lo > 0 ? i + 1 : r.leaderboard[i - 1].rank;
+    bool worse_somewhere = false;
+    for (const PairedComparison& c : r.comparisons)
+      worse_somewhere =
+          worse_somewhere || (c.entry == r.leaderboard[i].entry &&
+                              c.against == r.leaderboard[i - 1].entry && c.verdict > 0);
+    r.leaderboard[i].rank = li.lo > 0 && worse_somewhere ? i + 1 : r.leaderboard[i - 1].rank;
   }
   // The verdict.
   const std::size_t n = spec.suite.tasks.size();
@@ -559,8 +567,9 @@ std::string leaderboard_markdown(const BenchSpec& spec, const BenchResult& r) {
       "position error (ground truth) to the baseline's on the same robot and seed; below 1 is "
       "better. A failed run counts as " +
       format_number(kFailureRatio) +
-      " times the baseline's error. Ranks are shared when the 95 % bootstrap interval of the "
-      "ratio to the controller above includes 1.\n";
+      " times the baseline's error. A controller shares the rank of the one above unless it is "
+      "significantly worse than it on some task and the 95 % bootstrap interval of its overall "
+      "ratio to it lies above 1.\n";
   return md;
 }
 
