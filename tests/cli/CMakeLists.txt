@@ -1,7 +1,7 @@
 # The `tracklab` command run as a user runs it.
 # The ARCOS round trip runs in lockstep (serve --lockstep): deterministic, so it may run beside
 # other tests.
-set(cli_tests cli_arcos_test cli_commands_test cli_sweep_test cli_tune_test cli_model_test
+set(cli_tests cli_arcos_test cli_commands_test cli_sweep_test cli_tune_test cli_bench_test cli_model_test
               cli_outputs_test cli_claims_test cli_controllers_test)
 tracklab_add_gtests(LIBS tracklab_core TESTS ${cli_tests})
 foreach(name ${cli_tests})
