@@ -3,6 +3,7 @@
 #include <nlopt.hpp>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -37,6 +38,17 @@ const std::vector<ParamSpec>& parameter_specs() {
       {"motor.resistance", 0.1, 5, 0.7, 0.007, "ohm", false},
       {"motor.viscous_friction", 0, 0.1, 0.002, 0.0001, "N m s/rad", false},
       {"motor.gear_efficiency", 0.3, 1, 0.73, 0.007, "fraction", false},
+      // The body, Bullet stage only. The drive geometry shows in ground truth alone, and its
+      // secant step is min_step (0.1 %) alone: 2 % of a tyre would leave the other one in the
+      // air (the robot's drive wheels stand level within 2 mm).
+      {"body.wheel_radius_left", 0.05, 0.2, 0.01, 1e-4, "m", false},
+      {"body.wheel_radius_right", 0.05, 0.2, 0.01, 1e-4, "m", false},
+      {"body.wheel_separation", 0.1, 1, 0.03, 3e-4, "m", false},
+      // Mass, payload offset and friction act through dynamics the wheel loop hides.
+      {"body.payload_mass", 0, 30, 2, 0.05, "kg", false},
+      {"body.payload_x", -0.25, 0.25, 0.05, 0.002, "m", false},
+      {"body.tyre_friction", 0.1, 2, 0.5, 0.01, "coefficient", false},
+      {"body.caster_friction", 0, 0.3, 0.01, 0.0005, "N m", false},
   };
   return specs;
 }
@@ -53,8 +65,9 @@ std::vector<ParamSpec> parse_params(const std::string& list) {
     if (key.starts_with("firmware.wheel_radius") || key == "firmware.wheel_separation")
       throw std::invalid_argument(
           "--params: " + key +
-          ": the wheel radii and track the robot really has show only against ground truth "
-          "(measured poses), which calibrate does not take; odometry alone cannot tell them");
+          ": what the firmware believes is the robot's configuration (its odometry counts with "
+          "it), not a fit; the radii and track the robot really has are body.wheel_radius_left, "
+          "body.wheel_radius_right and body.wheel_separation (with --truth)");
     bool found = false;
     for (const ParamSpec& s : parameter_specs())
       if (s.key == key) {
@@ -71,7 +84,52 @@ std::vector<ParamSpec> parse_params(const std::string& list) {
   return out;
 }
 
+bool is_body_param(const std::string& key) {
+  return key.starts_with("body.");
+}
+bool needs_truth(const std::string& key) {
+  return key.starts_with("body.wheel_radius") || key == "body.wheel_separation";
+}
+
 namespace {
+
+// A simulated robot as the fit varies it: the profile and the body.
+struct Model {
+  RobotProfile profile;
+  Body body;
+};
+
+// The body keys in SI against the URDF's geometry `g`.
+double get_body(const Body& b, const DriveGeometry& g, const std::string& key) {
+  if (key == "body.wheel_radius_left") return g.wheel_radius_left * b.wheel_radius_scale_left;
+  if (key == "body.wheel_radius_right") return g.wheel_radius_right * b.wheel_radius_scale_right;
+  if (key == "body.wheel_separation") return g.wheel_separation * b.track_scale;
+  if (key == "body.payload_mass") return b.payload_mass;
+  if (key == "body.payload_x") return b.payload_x;
+  if (key == "body.tyre_friction") return b.tyre_friction;
+  if (key == "body.caster_friction")
+    return b.caster_friction < 0 ? g.caster_friction : b.caster_friction;
+  throw std::invalid_argument("calibrate: no parameter " + key);
+}
+
+void set_body(Body& b, const DriveGeometry& g, const std::string& key, double v) {
+  if (key == "body.wheel_radius_left")
+    b.wheel_radius_scale_left = v / g.wheel_radius_left;
+  else if (key == "body.wheel_radius_right")
+    b.wheel_radius_scale_right = v / g.wheel_radius_right;
+  else if (key == "body.wheel_separation")
+    b.track_scale = v / g.wheel_separation;
+  else if (key == "body.payload_mass")
+    b.payload_mass = v;
+  else if (key == "body.payload_x")
+    b.payload_x = v;
+  else if (key == "body.tyre_friction")
+    b.tyre_friction = v;
+  else if (key == "body.caster_friction")
+    b.caster_friction = v;
+  else
+    throw std::invalid_argument("calibrate: no parameter " + key);
+}
 
 double get_number(const RobotProfile& p, const std::string& key) {
   // The keys of parameter_specs(); set_profile_number writes them.
@@ -105,26 +163,39 @@ double seconds_since(clock_type::time_point t0) {
 // The problem over the free parameters, in scaled units (value / scale).
 class Problem {
  public:
-  Problem(const RobotProfile& nominal, const std::vector<CommandLog>& logs,
+  Problem(const Model& nominal, const DriveGeometry& urdf, const std::vector<CommandLog>& logs,
           const FitOptions& options)
-      : nominal_(nominal), logs_(logs), opt_(options) {}
+      : nominal_(nominal), urdf_(urdf), logs_(logs), opt_(options) {}
 
-  RobotProfile profile_at(const std::vector<ParamSpec>& free, const Eigen::VectorXd& x) const {
-    RobotProfile p = nominal_;
-    for (std::size_t i = 0; i < free.size(); ++i)
-      set_profile_number(p, free[i].key, x[static_cast<Eigen::Index>(i)] * free[i].scale);
-    return p;
+  double value(const Model& m, const std::string& key) const {
+    return is_body_param(key) ? get_body(m.body, urdf_, key) : get_number(m.profile, key);
+  }
+  void set(Model& m, const std::string& key, double v) const {
+    if (is_body_param(key))
+      set_body(m.body, urdf_, key, v);
+    else
+      set_profile_number(m.profile, key, v);
   }
 
-  // Every log's whitened residuals at the profile, stacked.
-  Eigen::VectorXd stacked(const RobotProfile& p, Plant plant) {
+  Model model_at(const std::vector<ParamSpec>& free, const Eigen::VectorXd& x) const {
+    Model m = nominal_;
+    for (std::size_t i = 0; i < free.size(); ++i)
+      set(m, free[i].key, x[static_cast<Eigen::Index>(i)] * free[i].scale);
+    return m;
+  }
+
+  // Every log's whitened residuals at the model, stacked.
+  Eigen::VectorXd stacked(const Model& m, Plant plant) {
     std::vector<Eigen::VectorXd> parts;
-    Eigen::Index m = 0;
+    Eigen::Index n = 0;
     for (const CommandLog& log : logs_) {
-      parts.push_back(residuals(log, replay(p, log, plant), opt_));
-      m += parts.back().size();
+      std::vector<Pose2> truth;
+      const bool with_truth = plant == Plant::bullet && !log.truth.empty();
+      const auto sim = replay(m.profile, log, plant, m.body, with_truth ? &truth : nullptr);
+      parts.push_back(residuals(log, sim, opt_, with_truth ? &truth : nullptr));
+      n += parts.back().size();
     }
-    Eigen::VectorXd r(m);
+    Eigen::VectorXd r(n);
     Eigen::Index at = 0;
     for (const auto& part : parts) r.segment(at, part.size()) = part, at += part.size();
     ++evaluations_;
@@ -169,9 +240,11 @@ class Problem {
       double c = 0;
       try {
         c = data->self->cost(
-            data->self->stacked(data->self->profile_at(*data->free, xv), data->plant));
+            data->self->stacked(data->self->model_at(*data->free, xv), data->plant));
       } catch (const std::invalid_argument&) {
         c = 1e300;  // outside what the profile accepts: the search backs off
+      } catch (const std::runtime_error&) {
+        c = 1e300;  // a body that cannot stand (one tyre far larger than the other): likewise
       }
       if (c < data->best) data->best = c, data->best_v = v;
       return c;
@@ -237,7 +310,7 @@ class Problem {
         Eigen::VectorXd xk = x;
         xk[c] = on_tick(k, tick, free[i]) / s;
         if (inner > 0) xk = minimise(free, xk, partners, plant, inner, 0.1);
-        const double cst = cost(stacked(profile_at(free, xk), plant));
+        const double cst = cost(stacked(model_at(free, xk), plant));
         if (cst < best) best = cst, best_x = xk;
       }
       x = best_x;
@@ -257,12 +330,13 @@ class Problem {
     Eigen::MatrixXd J(r0.size(), static_cast<Eigen::Index>(free.size()));
     for (std::size_t i = 0; i < free.size(); ++i) {
       const auto c = static_cast<Eigen::Index>(i);
-      double h = std::max(0.02 * std::abs(x[c]), free[i].min_step / free[i].scale);
+      double h = std::max(needs_truth(free[i].key) ? 0 : 0.02 * std::abs(x[c]),
+                          free[i].min_step / free[i].scale);
       // Step inward at an upper bound.
       if (x[c] + h > free[i].hi / free[i].scale) h = -h;
       Eigen::VectorXd xh = x;
       xh[c] += h;
-      J.col(c) = (stacked(profile_at(free, xh), plant) - r0) / h;
+      J.col(c) = (stacked(model_at(free, xh), plant) - r0) / h;
     }
     return J;
   }
@@ -271,18 +345,137 @@ class Problem {
   void reset_evaluations() { evaluations_ = 0; }
 
  private:
-  const RobotProfile& nominal_;
+  const Model& nominal_;
+  const DriveGeometry& urdf_;
   const std::vector<CommandLog>& logs_;
   const FitOptions& opt_;
   int evaluations_ = 0;
 };
 
+// The replay's true pose at robot time t, linear between the rows around it (the heading along
+// its shorter way): a tenth of a millimetre off the arc at the plans' speeds.
+Pose2 simulated_truth_at(const CommandLog& log, const std::vector<Pose2>& truth, double t) {
+  const auto& rows = log.rows;
+  auto it = std::upper_bound(rows.begin(), rows.end(), t,
+                             [](double v, const LogRow& r) { return v < r.t; });
+  const std::size_t k1 =
+      std::min<std::size_t>(static_cast<std::size_t>(it - rows.begin()), rows.size() - 1);
+  const std::size_t k0 = k1 == 0 ? 0 : k1 - 1;
+  if (k0 == k1 || !(rows[k1].t > rows[k0].t)) return truth[k1];
+  const double a = std::clamp((t - rows[k0].t) / (rows[k1].t - rows[k0].t), 0.0, 1.0);
+  const Pose2& p = truth[k0];
+  const Pose2& q = truth[k1];
+  return {p.x + a * (q.x - p.x), p.y + a * (q.y - p.y),
+          wrap_to_pi(p.theta + a * wrap_to_pi(q.theta - p.theta))};
+}
+
+// The true path the recorded odometry implies for a robot whose wheels have radii rl, rr and
+// whose track is b (m) while its firmware believes f's: each report's increment split into the
+// wheels' believed travel, each scaled by its true radius, recombined on the true track. One
+// pose per row, from the origin.
+std::vector<Pose2> recount(const CommandLog& log, const FirmwareParams& f, double rl, double rr,
+                           double b) {
+  std::vector<Pose2> out;
+  out.reserve(log.rows.size());
+  Pose2 p;
+  out.push_back(p);
+  for (std::size_t k = 1; k < log.rows.size(); ++k) {
+    const Pose2& a = log.rows[k - 1].report.odom;
+    const Pose2& c = log.rows[k].report.odom;
+    const double dth = wrap_to_pi(c.theta - a.theta), mid = a.theta + dth / 2;
+    const double ds = (c.x - a.x) * std::cos(mid) + (c.y - a.y) * std::sin(mid);
+    const double dl = (ds - dth * f.wheel_separation / 2) * rl / f.wheel_radius_left;
+    const double dr = (ds + dth * f.wheel_separation / 2) * rr / f.wheel_radius_right;
+    const double s = (dl + dr) / 2, th = (dr - dl) / b;
+    p.x += s * std::cos(p.theta + th / 2);
+    p.y += s * std::sin(p.theta + th / 2);
+    p.theta = wrap_to_pi(p.theta + th);
+    out.push_back(p);
+  }
+  return out;
+}
+
+// The drive geometry (`which` of `free`, all needs_truth keys) that best explains the measured
+// poses by recount(): BOBYQA on the whitened truth residuals, from x.
+Eigen::VectorXd kinematic_geometry(const std::vector<CommandLog>& logs, const FirmwareParams& f,
+                                   const std::vector<ParamSpec>& free, Eigen::VectorXd x,
+                                   const std::vector<std::size_t>& which, const FitOptions& o) {
+  struct Data {
+    const std::vector<CommandLog>* logs;
+    const FirmwareParams* f;
+    const std::vector<ParamSpec>* free;
+    const std::vector<std::size_t>* which;
+    Eigen::VectorXd x;
+    const FitOptions* o;
+  } data{&logs, &f, &free, &which, x, &o};
+  auto objective = [](const std::vector<double>& v, std::vector<double>&, void* p) {
+    const Data& d = *static_cast<Data*>(p);
+    const auto g = [&] {
+      double r[3] = {d.f->wheel_radius_left, d.f->wheel_radius_right, d.f->wheel_separation};
+      for (std::size_t j = 0; j < d.which->size(); ++j) {
+        const ParamSpec& s = (*d.free)[(*d.which)[j]];
+        r[s.key == "body.wheel_radius_left"    ? 0
+          : s.key == "body.wheel_radius_right" ? 1
+                                               : 2] = v[j] * s.scale;
+      }
+      return std::array<double, 3>{r[0], r[1], r[2]};
+    }();
+    double c = 0;
+    for (const CommandLog& log : *d.logs) {
+      if (log.truth.empty()) continue;
+      const std::vector<Pose2> path = recount(log, *d.f, g[0], g[1], g[2]);
+      for (const TruthPose& m : log.truth) {
+        const Pose2 q = simulated_truth_at(log, path, log.rows.front().t + m.t);
+        c += huber((q.x - m.pose.x) / d.o->sigma_truth_position, d.o->huber) +
+             huber((q.y - m.pose.y) / d.o->sigma_truth_position, d.o->huber) +
+             huber(wrap_to_pi(q.theta - m.pose.theta) / d.o->sigma_truth_heading, d.o->huber);
+      }
+    }
+    return c;
+  };
+  const unsigned n = static_cast<unsigned>(which.size());
+  std::vector<double> v(n), lo(n), hi(n), step(n);
+  for (unsigned j = 0; j < n; ++j) {
+    const ParamSpec& s = free[which[j]];
+    v[j] = x[static_cast<Eigen::Index>(which[j])];
+    lo[j] = s.lo / s.scale, hi[j] = s.hi / s.scale;
+    step[j] = 0.01 * v[j];  // a percent of the value: the plausible error of a tyre or a track
+  }
+  nlopt::opt opt(n >= 2 ? nlopt::LN_BOBYQA : nlopt::LN_COBYLA, n);
+  opt.set_lower_bounds(lo);
+  opt.set_upper_bounds(hi);
+  opt.set_initial_step(step);
+  opt.set_xtol_rel(1e-7);
+  opt.set_maxeval(2000);
+  opt.set_min_objective(objective, &data);
+  double f_min = 0;
+  try {
+    opt.optimize(v, f_min);
+  } catch (const nlopt::roundoff_limited&) {
+  }
+  for (unsigned j = 0; j < n; ++j) x[static_cast<Eigen::Index>(which[j])] = v[j];
+  return x;
+}
+
+// RMS of the simulated true position against the measured one, m (0 without truth).
+double truth_rms(const CommandLog& log, const std::vector<Pose2>& truth) {
+  if (log.truth.empty() || truth.size() != log.rows.size()) return 0;
+  double s = 0;
+  for (const TruthPose& m : log.truth) {
+    const Pose2 p = simulated_truth_at(log, truth, log.rows.front().t + m.t);
+    s += std::pow(p.x - m.pose.x, 2) + std::pow(p.y - m.pose.y, 2);
+  }
+  return std::sqrt(s / static_cast<double>(log.truth.size()));
+}
+
 }  // namespace
 
 Eigen::VectorXd residuals(const CommandLog& log, const std::vector<RobotReport>& sim,
-                          const FitOptions& o) {
+                          const FitOptions& o, const std::vector<Pose2>* truth) {
   const std::size_t per = log.has_wheels ? 7 : 5;
-  Eigen::VectorXd r(static_cast<Eigen::Index>(sim.size() * per));
+  const bool with_truth = truth && !log.truth.empty() && truth->size() == sim.size();
+  Eigen::VectorXd r(
+      static_cast<Eigen::Index>(sim.size() * per + (with_truth ? 3 * log.truth.size() : 0)));
   Eigen::Index i = 0;
   for (std::size_t k = 0; k < sim.size(); ++k) {
     const RobotReport& a = sim[k];
@@ -296,6 +489,15 @@ Eigen::VectorXd residuals(const CommandLog& log, const std::vector<RobotReport>&
     r[i++] = (a.odom.x - b.odom.x) / o.sigma_position;
     r[i++] = (a.odom.y - b.odom.y) / o.sigma_position;
     r[i++] = wrap_to_pi(a.odom.theta - b.odom.theta) / o.sigma_heading;
+  }
+  if (with_truth) {
+    const double t0 = log.rows.front().t;
+    for (const TruthPose& m : log.truth) {
+      const Pose2 p = simulated_truth_at(log, *truth, t0 + m.t);
+      r[i++] = (p.x - m.pose.x) / o.sigma_truth_position;
+      r[i++] = (p.y - m.pose.y) / o.sigma_truth_position;
+      r[i++] = wrap_to_pi(p.theta - m.pose.theta) / o.sigma_truth_heading;
+    }
   }
   return r;
 }
@@ -312,21 +514,24 @@ FitResult fit(const RobotProfile& nominal, const std::vector<CommandLog>& logs,
     if (o.print) o.print(s);
   };
   FitResult res;
-  Problem problem(nominal, logs, o);
+  const DriveGeometry urdf = drive_geometry(nominal);
+  const Model nominal_model{nominal, {}};
+  Problem problem(nominal_model, urdf, logs, o);
   const Plant first = o.firmware_stage ? Plant::firmware : Plant::bullet;
   const Plant last = o.bullet_stage ? Plant::bullet : Plant::firmware;
+  const bool have_truth =
+      std::any_of(logs.begin(), logs.end(), [](const CommandLog& l) { return !l.truth.empty(); });
 
   for (const ParamSpec& s : o.params) {
     ParamResult pr;
     pr.spec = s;
-    pr.nominal = pr.fitted = get_number(nominal, s.key);
+    pr.nominal = pr.fitted = problem.value(nominal_model, s.key);
     res.params.push_back(pr);
   }
-  std::vector<ParamSpec> free = o.params;
-  auto x_of = [&](const std::vector<ParamSpec>& f, const RobotProfile& p) {
+  auto x_of = [&](const std::vector<ParamSpec>& f, const Model& m) {
     Eigen::VectorXd x(static_cast<Eigen::Index>(f.size()));
     for (std::size_t i = 0; i < f.size(); ++i)
-      x[static_cast<Eigen::Index>(i)] = get_number(p, f[i].key) / f[i].scale;
+      x[static_cast<Eigen::Index>(i)] = problem.value(m, f[i].key) / f[i].scale;
     return x;
   };
   auto result_of = [&](const std::string& key) -> ParamResult& {
@@ -334,44 +539,75 @@ FitResult fit(const RobotProfile& nominal, const std::vector<CommandLog>& logs,
       if (p.spec.key == key) return p;
     throw std::logic_error("calibrate: lost " + key);
   };
+  auto leave = [&](const std::string& key, const std::string& why) {
+    ParamResult& pr = result_of(key);
+    pr.identifiable = false;
+    pr.why = why;
+    say("  " + key + ": " + why + "; left at " + format_number(pr.nominal));
+  };
+
+  // What the logs cannot show at all: the drive geometry without ground truth (the robot counts
+  // with what its firmware believes), the body without the Bullet stage (the firmware plant has
+  // none).
+  std::vector<ParamSpec> free;
+  for (const ParamSpec& s : o.params) {
+    if (needs_truth(s.key) && !have_truth)
+      leave(s.key,
+            "needs ground truth (--truth): odometry counts with the radii and track the firmware "
+            "believes, so the robot's reports cannot show them");
+    else if (is_body_param(s.key) && !o.bullet_stage)
+      leave(s.key, "acts on the Bullet robot's body only, and the Bullet stage is off");
+    else
+      free.push_back(s);
+  }
 
   // Screen: a parameter whose change leaves every residual as it was is not excited by these
-  // logs (no rotation in them, a current limit never reached): fixed at its prior, unfitted.
+  // logs (no rotation in them, a current limit never reached): fixed at its prior, unfitted. The
+  // body on the Bullet plant, the rest on the first stage's.
   {
-    const auto t0 = clock_type::now();
-    Eigen::VectorXd x = x_of(free, nominal);
-    const Eigen::VectorXd r0 = problem.stacked(nominal, first);
-    const Eigen::MatrixXd J = problem.jacobian(free, x, r0, first);
     std::vector<ParamSpec> kept;
-    for (std::size_t i = 0; i < free.size(); ++i) {
-      const double s = J.col(static_cast<Eigen::Index>(i)).norm();
-      ParamResult& pr = result_of(free[i].key);
-      pr.sensitivity = s;
-      if (s < 1e-6) {
-        pr.identifiable = false;
-        pr.why = "not excited by the logs (no residual changes with it)";
-        say("  " + free[i].key + ": " + pr.why + "; left at " + format_number(pr.nominal));
-      } else {
-        kept.push_back(free[i]);
+    for (const bool body : {false, true}) {
+      std::vector<ParamSpec> part;
+      for (const ParamSpec& s : free)
+        if (is_body_param(s.key) == body) part.push_back(s);
+      if (part.empty()) continue;
+      const Plant plant = body ? Plant::bullet : first;
+      const auto t0 = clock_type::now();
+      const Eigen::VectorXd x = x_of(part, nominal_model);
+      const Eigen::VectorXd r0 = problem.stacked(nominal_model, plant);
+      const Eigen::MatrixXd J = problem.jacobian(part, x, r0, plant);
+      for (std::size_t i = 0; i < part.size(); ++i) {
+        const double sens = J.col(static_cast<Eigen::Index>(i)).norm();
+        result_of(part[i].key).sensitivity = sens;
+        if (sens < 1e-6)
+          leave(part[i].key, "not excited by the logs (no residual changes with it)");
+        else
+          kept.push_back(part[i]);
       }
+      (plant == Plant::firmware ? res.seconds_firmware : res.seconds_bullet) += seconds_since(t0);
     }
-    free = kept;
-    if (first == Plant::firmware)
-      res.seconds_firmware += seconds_since(t0);
-    else
-      res.seconds_bullet += seconds_since(t0);
+    // In the order given.
+    std::vector<ParamSpec> ordered;
+    for (const ParamSpec& s : free)
+      for (const ParamSpec& k : kept)
+        if (k.key == s.key) ordered.push_back(s);
+    free = ordered;
   }
 
   const double tick = 1 / nominal.firmware.servo_rate;  // s: the latencies' resolution
-  RobotProfile current = nominal;
+  Model current = nominal_model;
   for (int round = 0; round < 3 && !free.empty(); ++round) {
     Eigen::VectorXd x = x_of(free, current);
-    std::vector<std::size_t> smooth;  // every free parameter but the latencies
+    std::vector<std::size_t> smooth;    // every free parameter but the latencies
+    std::vector<std::size_t> firmware;  // of those, the ones the firmware plant has
+    std::vector<std::size_t> geometry;  // the drive geometry
     for (std::size_t i = 0; i < free.size(); ++i) {
       const auto c = static_cast<Eigen::Index>(i);
-      if (!Problem::is_latency(free[i]))
+      if (needs_truth(free[i].key)) geometry.push_back(i);
+      if (!Problem::is_latency(free[i])) {
         smooth.push_back(i);
-      else
+        if (!is_body_param(free[i].key)) firmware.push_back(i);
+      } else
         x[c] =
             Problem::on_tick(std::lround(std::floor(x[c] * free[i].scale / tick)), tick, free[i]) /
             free[i].scale;
@@ -384,15 +620,29 @@ FitResult fit(const RobotProfile& nominal, const std::vector<CommandLog>& logs,
       // nearby; the smooth parameters by BOBYQA; once more, finer.
       x = problem.scan_latencies(free, x, Plant::firmware, tick, 0, 15, 5);
       x = problem.scan_latencies(free, x, Plant::firmware, tick, 3, 20);
-      x = problem.minimise(free, x, smooth, Plant::firmware, o.firmware_evaluations / 2, 0.15);
+      x = problem.minimise(free, x, firmware, Plant::firmware, o.firmware_evaluations / 2, 0.15);
       x = problem.scan_latencies(free, x, Plant::firmware, tick, 2, 15);
-      x = problem.minimise(free, x, smooth, Plant::firmware, o.firmware_evaluations / 2, 0.05);
+      x = problem.minimise(free, x, firmware, Plant::firmware, o.firmware_evaluations / 2, 0.05);
       res.evaluations_firmware += problem.evaluations();
       res.seconds_firmware += seconds_since(t0);
       char buf[160];
       std::snprintf(buf, sizeof buf, "  firmware stage: %d replays, %.1f s", problem.evaluations(),
                     seconds_since(t0));
       say(buf);
+    }
+    if (!geometry.empty() && round == 0) {
+      // The geometry first on the kinematic plant: the recorded odometry re-counted with the
+      // radii and track the robot really has, against the measured poses. The Bullet stage then
+      // refines it with the slip the tyres add.
+      x = kinematic_geometry(logs, nominal.firmware, free, x, geometry, o);
+      char buf[200];
+      std::string line = "  kinematic stage:";
+      for (std::size_t i : geometry) {
+        std::snprintf(buf, sizeof buf, " %s %.5g %s", free[i].key.c_str(),
+                      x[static_cast<Eigen::Index>(i)] * free[i].scale, free[i].unit);
+        line += buf;
+      }
+      say(line);
     }
     if (o.bullet_stage) {
       const auto t0 = clock_type::now();
@@ -416,7 +666,7 @@ FitResult fit(const RobotProfile& nominal, const std::vector<CommandLog>& logs,
                     seconds_since(t0));
       say(buf);
     }
-    current = problem.profile_at(free, x);
+    current = problem.model_at(free, x);
 
     // Identifiability at the optimum: J of the whitened residuals; their variance from the fit,
     // but never below the whitening's own (a fit closer than the report's noise is no evidence
@@ -465,7 +715,11 @@ FitResult fit(const RobotProfile& nominal, const std::vector<CommandLog>& logs,
         const double rel_j =
             sd[static_cast<Eigen::Index>(j)] * free[j].scale /
             std::max(std::abs(x[static_cast<Eigen::Index>(j)] * free[j].scale), 1e-12);
-        // Of two parameters the logs cannot tell apart, the less certain one goes.
+        // Of two parameters the logs cannot tell apart, the less certain one goes. Not among the
+        // drive geometry: its radii are correlated by construction (truth shows their mean and
+        // their ratio), and the geometry acts on the true pose kinematically, so the standard
+        // errors, which carry the correlation, are what tells.
+        if (needs_truth(free[i].key) && needs_truth(free[j].key)) continue;
         if (std::abs(cij) > o.max_correlation && rel >= rel_j && !drop[i]) {
           std::snprintf(buf, sizeof buf, "correlation %.3f with %s", cij, free[j].key.c_str());
           pr.why = buf;
@@ -482,14 +736,15 @@ FitResult fit(const RobotProfile& nominal, const std::vector<CommandLog>& logs,
         say("  " + free[i].key + ": unidentifiable (" + pr.why + "); left at its prior " +
             format_number(pr.nominal));
         pr.fitted = pr.nominal;
-        set_profile_number(current, free[i].key, pr.nominal);
+        problem.set(current, free[i].key, pr.nominal);
       } else {
         kept.push_back(free[i]);
       }
     }
     free = kept;
   }
-  res.profile = current;
+  res.profile = current.profile;
+  res.body = current.body;
   for (ParamResult& pr : res.params)
     if (!pr.identifiable) pr.fitted = pr.nominal, pr.se = 0;
 
@@ -499,17 +754,20 @@ FitResult fit(const RobotProfile& nominal, const std::vector<CommandLog>& logs,
     lf.log = &log;
     lf.validation = held_out;
     const auto t0 = clock_type::now();
-    lf.sim_before = replay(nominal, log, Plant::bullet);
+    std::vector<Pose2> truth_before, truth_after;
+    lf.sim_before = replay(nominal, log, Plant::bullet, {}, &truth_before);
     if (res.seconds_replay == 0) res.seconds_replay = seconds_since(t0);
-    lf.sim_after = replay(res.profile, log, Plant::bullet);
+    lf.sim_after = replay(res.profile, log, Plant::bullet, res.body, &truth_after);
+    lf.truth_before = truth_rms(log, truth_before);
+    lf.truth_after = truth_rms(log, truth_after);
     lf.before = sim_to_real_gap(log, lf.sim_before);
     lf.after = sim_to_real_gap(log, lf.sim_after);
-    auto rms = [&](const std::vector<RobotReport>& s) {
-      const Eigen::VectorXd r = residuals(log, s, o);
+    auto rms = [&](const std::vector<RobotReport>& s, const std::vector<Pose2>& truth) {
+      const Eigen::VectorXd r = residuals(log, s, o, &truth);
       return std::sqrt(r.squaredNorm() / static_cast<double>(std::max<Eigen::Index>(1, r.size())));
     };
-    lf.rms_before = rms(lf.sim_before);
-    lf.rms_after = rms(lf.sim_after);
+    lf.rms_before = rms(lf.sim_before, truth_before);
+    lf.rms_after = rms(lf.sim_after, truth_after);
     res.logs.push_back(std::move(lf));
   };
   for (const CommandLog& log : logs) report(log, false);

@@ -312,6 +312,72 @@ CommandLog read_log(const std::filesystem::path& path) {
   return log;
 }
 
+void read_truth(const std::filesystem::path& file, CommandLog& log) {
+  const Table t = read_table(file);
+  const bool by_time = t.header == std::vector<std::string>{"t", "x", "y", "theta"};
+  const bool by_lap = t.header == std::vector<std::string>{"lap", "x", "y", "theta"};
+  if (!by_time && !by_lap)
+    throw std::runtime_error(where(file, 1) +
+                             ": expected the header t,x,y,theta (measured poses over time) or "
+                             "lap,x,y,theta (each UMBmark lap's end pose)");
+  if (t.rows.empty()) throw std::runtime_error(file.string() + ": no measured pose");
+  const double t0 = log.rows.front().t, t_end = log.rows.back().t - t0;
+  // The lap ends: the row after each square segment (its rest done), or the log's last.
+  std::vector<double> lap_end;
+  if (by_lap) {
+    if (log.plan_yaml.empty())
+      throw std::runtime_error(where(file, 1) + ": laps need the plan of " + log.file.string() +
+                               " (excite.yaml's plan), which this log does not hold");
+    const ExcitePlan plan = parse_plan(log.plan_yaml, log.file.string() + " (its plan)");
+    for (const PlanSegment& seg : plan.segments)
+      if (seg.type == "square")
+        lap_end.push_back(log.rows[std::min(seg.first + seg.count, log.rows.size() - 1)].t - t0);
+  }
+  std::vector<TruthPose> out;
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    const auto& f = t.rows[i];
+    const int line = t.lines[i];
+    auto num = [&](int c) {
+      const double v = parse_number(f[c], file, line, t.header[c]);
+      if (!std::isfinite(v))
+        throw std::runtime_error(where(file, line) + ": " + t.header[c] +
+                                 ": expected a finite number");
+      return v;
+    };
+    TruthPose p;
+    p.line = line;
+    p.pose = {num(1), num(2), num(3)};
+    char buf[240];
+    if (by_lap) {
+      const double lap = num(0);
+      if (lap != std::floor(lap) || lap < 1 || lap > static_cast<double>(lap_end.size())) {
+        std::snprintf(buf, sizeof buf,
+                      ": lap: expected a whole number in [1, %zu] (the plan's square segments), "
+                      "got %s",
+                      lap_end.size(), f[0].c_str());
+        throw std::runtime_error(where(file, line) + buf);
+      }
+      p.t = lap_end[static_cast<std::size_t>(lap) - 1];
+    } else {
+      p.t = num(0);
+      if (p.t < 0 || p.t > t_end + 1e-9) {
+        std::snprintf(buf, sizeof buf,
+                      ": t: %g s is outside the log (0 to %g s since its first report)", p.t,
+                      t_end);
+        throw std::runtime_error(where(file, line) + buf);
+      }
+    }
+    if (!out.empty() && !(p.t > out.back().t)) {
+      std::snprintf(buf, sizeof buf, ": %s: not after the row before (line %d)",
+                    by_lap ? "lap" : "t", out.back().line);
+      throw std::runtime_error(where(file, line) + buf);
+    }
+    out.push_back(p);
+  }
+  log.truth = std::move(out);
+  log.truth_file = file;
+}
+
 void check_moving(const CommandLog& log) {
   // Below these the SIP cannot tell motion from rest: 1 mm/s and 0.1 deg/s are its steps.
   constexpr double kV = 0.005, kW = 0.01;  // m/s, rad/s

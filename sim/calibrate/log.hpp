@@ -34,13 +34,23 @@ struct RobotIdentity {
   std::map<std::string, double> config;  // CONFIG's numbers in SI (ARCOS only), by field
 };
 
+// A measured pose of the robot (motion capture, a tape measure): ground truth for what odometry
+// cannot see. In the frame of the robot's pose at the log's first report (x ahead, y to its left).
+struct TruthPose {
+  double t = 0;  // s since the log's first report
+  Pose2 pose;
+  int line = 0;  // of the truth file
+};
+
 struct CommandLog {
   std::filesystem::path file;  // the CSV read (or to be written)
   double period = 0.1;         // s per row
   RobotIdentity robot;
   std::string plan_yaml;  // excite.yaml's plan (empty for a run's log)
   std::vector<LogRow> rows;
-  bool has_wheels = true;  // v_left / v_right recorded (a run's log.csv has none)
+  bool has_wheels = true;            // v_left / v_right recorded (a run's log.csv has none)
+  std::filesystem::path truth_file;  // read_truth's file; empty: no ground truth
+  std::vector<TruthPose> truth;      // in time order
 };
 
 // The excite.csv header, in order.
@@ -56,6 +66,15 @@ std::string excite_yaml(const CommandLog& log);
 // (a truncated file), a report repeated (the same robot time twice), missing reports (a gap of
 // more than half a period over the period) or a clock that jumps back or ahead.
 CommandLog read_log(const std::filesystem::path& dir_or_file);
+
+// Reads measured poses of the robot recorded in `log` into log.truth, from a CSV of either kind:
+//   t,x,y,theta    motion capture: s since the log's first report, m, m, rad, any rate;
+//   lap,x,y,theta  UMBmark by hand: where the robot stands after the plan's lap-th square
+//                  segment (1-based, in plan order), its rest included.
+// Poses in the frame of the robot at the log's first report. Throws std::runtime_error
+// "FILE:LINE: what" on another header, a bad number, a time outside the log or not after the
+// row before, a lap the plan does not have (or a log without its plan).
+void read_truth(const std::filesystem::path& file, CommandLog& log);
 
 // Throws std::runtime_error naming the file unless the robot moved: some command and some
 // reported speed beyond a noise floor (a fit from a robot at rest determines nothing).

@@ -88,6 +88,24 @@ std::string calibrated_profile_yaml(const RobotProfile& nominal, const FitResult
     }
     out += line + "\n";
   }
+  // The body is the URDF's, not the profile's: its fitted numbers are recorded here for the
+  // reader (and in calibration.json), and the simulated robot loading this file has the URDF's.
+  std::string body;
+  for (std::size_t i = 0; i < result.params.size(); ++i) {
+    const ParamResult& p = result.params[i];
+    if (!is_body_param(p.spec.key)) continue;
+    done[i] = true;
+    body += "#   " + p.spec.key + ": " +
+            (p.identifiable ? format_number(p.fitted) + "  (nominal " + format_number(p.nominal) +
+                                  ", SE " + fixed(p.se, 3) + " " + p.spec.unit + ")"
+                            : format_number(p.nominal) + "  (unidentifiable: " + p.why + ")") +
+            "\n";
+  }
+  if (!body.empty())
+    out +=
+        "\n# The robot's body as calibrated: the URDF's numbers (above, urdf:), not this "
+        "profile's,\n# so a robot loaded from this file keeps the URDF's body.\n" +
+        body;
   for (std::size_t i = 0; i < done.size(); ++i)
     if (!done[i])
       throw std::runtime_error(nominal.file.string() + ": " + result.params[i].spec.key +
@@ -122,6 +140,9 @@ std::string calibration_json(const FitResult& r) {
     j += "    {\"file\": " + json_quoted(l.log->file.string()) +
          ", \"role\": " + (l.validation ? "\"validation\"" : "\"fit\"") +
          ", \"rows\": " + std::to_string(l.log->rows.size()) +
+         (l.log->truth.empty() ? std::string()
+                               : ", \"truth_before\": " + format_number(l.truth_before) +
+                                     ", \"truth_after\": " + format_number(l.truth_after)) +
          ", \"rms_before\": " + format_number(l.rms_before) +
          ", \"rms_after\": " + format_number(l.rms_after) +
          ", \"gap_before\": " + gap_json(l.before) + ", \"gap_after\": " + gap_json(l.after) + "}" +

@@ -9,8 +9,9 @@
 #include "sim/core/angle.hpp"
 #include "sim/experiment/scenario.hpp"
 #include "sim/hardware/arcos/served_robot.hpp"
+#include "sim/physics/sim_backend.hpp"
+#include "sim/physics/urdf_model.hpp"
 #include "sim/serve/served_world.hpp"
-#include "sim/session/backends.hpp"
 
 namespace tracklab::calibrate {
 
@@ -29,9 +30,57 @@ std::int64_t whole_steps(double period, double step, const char* plant) {
   return std::llround(n);
 }
 
+SimOptions sim_options(const RobotProfile& profile, const Body& body) {
+  SimOptions o;
+  o.world.floor.friction = Scenario::World{}.floor_friction;
+  o.robot.wheel_radius_scale_left = body.wheel_radius_scale_left;
+  o.robot.wheel_radius_scale_right = body.wheel_radius_scale_right;
+  o.robot.track_scale = body.track_scale;
+  o.robot.body.payload_mass = body.payload_mass;
+  o.robot.body.payload_position.x() = body.payload_x;
+  o.robot.tyre_friction = body.tyre_friction;
+  if (body.caster_friction >= 0) {
+    // Every joint but the drive wheels' that the URDF gives friction: the casters.
+    UrdfLoadOptions load;
+    load.package_path = profile.package_path;
+    const UrdfModel m = load_urdf(profile.urdf, load);
+    for (const UrdfJoint& j : m.joints) {
+      const auto drive = [&](const std::vector<std::string>& side) {
+        return std::find(side.begin(), side.end(), j.name) != side.end();
+      };
+      if (j.type != UrdfJoint::Type::Fixed && j.friction > 0 && !drive(profile.left_wheel_joints) &&
+          !drive(profile.right_wheel_joints) && j.name != profile.left_wheel_joint &&
+          j.name != profile.right_wheel_joint)
+        o.robot.joint_friction[j.name] = body.caster_friction;
+    }
+  }
+  return o;
+}
+
 }  // namespace
 
-std::vector<RobotReport> replay(const RobotProfile& profile, const CommandLog& log, Plant plant) {
+DriveGeometry drive_geometry(const RobotProfile& profile, const Body& body) {
+  const SimOptions o = sim_options(profile, body);
+  const SimBackend b(profile, o);
+  DriveGeometry g{b.robot().wheel_radius_left(), b.robot().wheel_radius_right(),
+                  b.robot().wheel_separation(), 0};
+  Body with_casters = body;
+  if (with_casters.caster_friction < 0) {
+    with_casters.caster_friction = 0;  // marks every caster joint; the URDF's values below
+    UrdfLoadOptions load;
+    load.package_path = profile.package_path;
+    const UrdfModel m = load_urdf(profile.urdf, load);
+    for (const auto& [name, f] : sim_options(profile, with_casters).robot.joint_friction)
+      g.caster_friction = std::max(g.caster_friction, m.joints[m.joint_index(name)].friction);
+  } else {
+    g.caster_friction = body.caster_friction;
+  }
+  return g;
+}
+
+std::vector<RobotReport> replay(const RobotProfile& profile, const CommandLog& log, Plant plant,
+                                const Body& body, std::vector<Pose2>* truth) {
+  if (truth) truth->clear();
   std::vector<RobotReport> out;
   out.reserve(log.rows.size());
   if (plant == Plant::firmware) {
@@ -48,11 +97,13 @@ std::vector<RobotReport> replay(const RobotProfile& profile, const CommandLog& l
     }
     return out;
   }
-  const std::unique_ptr<Backend> b =
-      session::make_sim_backend(profile, Scenario::World{}.floor_friction);
+  // make_sim_backend's robot (the scenario's default floor, at the origin) with the body.
+  const auto b = std::make_unique<SimBackend>(profile, sim_options(profile, body));
   whole_steps(log.period, b->step_period(), "bullet");
+  if (truth) truth->reserve(log.rows.size());
   for (const LogRow& row : log.rows) {
     out.push_back(b->read());
+    if (truth) truth->push_back(b->pose());
     b->write(row.cmd);
     b->advance(log.period);
   }

@@ -15,11 +15,35 @@ namespace tracklab::calibrate {
 enum class Plant { firmware, bullet };
 const char* plant_name(Plant plant);
 
+// What the Bullet robot's body is against its URDF, beyond the profile: the drive geometry it
+// really has (the firmware keeps believing the profile's), a payload, the tyres' and casters'
+// friction. The parts of a robot its own reports cannot see, or see only through dynamics.
+struct Body {
+  double wheel_radius_scale_left = 1, wheel_radius_scale_right = 1;  // tyre radius / the URDF's
+  double track_scale = 1;                  // the drive wheels' lateral offsets / the URDF's
+  double payload_mass = 0, payload_x = 0;  // kg fixed to the axle centre's link, m forward of it
+  double tyre_friction = 1;                // the tyres' Coulomb coefficient, times the floor's
+  double caster_friction = -1;  // N m, Coulomb friction of every caster joint; < 0: the URDF's
+  bool operator==(const Body&) const = default;
+};
+
+// What the Bullet robot of `profile` has with `body`: its drive geometry (m) and the largest
+// Coulomb friction of its caster joints (N m).
+struct DriveGeometry {
+  double wheel_radius_left = 0, wheel_radius_right = 0, wheel_separation = 0;
+  double caster_friction = 0;
+};
+DriveGeometry drive_geometry(const RobotProfile& profile, const Body& body = {});
+
 // The simulated robot of `profile` under the log's commands, each sent when its row's report
 // was read, one period apart: the report it gives at each row (row k's report is read before
 // row k's command is sent, as the recorder does). Throws std::runtime_error when the log's
-// period is not a whole number of the plant's steps or the profile cannot be simulated.
-std::vector<RobotReport> replay(const RobotProfile& profile, const CommandLog& log, Plant plant);
+// period is not a whole number of the plant's steps or the profile cannot be simulated. `body`
+// acts on the Bullet robot only (the firmware plant has none). `truth`, when given, receives the
+// Bullet robot's true pose at each row, in the frame of its pose at the first (the firmware
+// plant: nothing).
+std::vector<RobotReport> replay(const RobotProfile& profile, const CommandLog& log, Plant plant,
+                                const Body& body = {}, std::vector<Pose2>* truth = nullptr);
 
 // Throws std::runtime_error naming the log's excite.yaml (or CSV) unless it is of the profile's
 // robot: its period the profile's report period, over ARCOS the CONFIG's encoder resolution

@@ -21,7 +21,7 @@ namespace tracklab::cli {
 namespace {
 
 struct CalibrateArgs {
-  std::string profile, logs, validate, params, out, stages = "firmware,bullet";
+  std::string profile, logs, validate, truth, params, out, stages = "firmware,bullet";
   int firmware_evaluations = 400, bullet_evaluations = 30;
 };
 
@@ -62,6 +62,16 @@ void run(const CalibrateArgs& a) {
   std::vector<calibrate::CommandLog> logs, held_out;
   for (const std::string& d : split(a.logs, ',')) logs.push_back(calibrate::read_log(d));
   if (logs.empty()) throw std::runtime_error("--logs: expected at least one log folder");
+  if (!a.truth.empty()) {
+    // One file per --logs folder, in order; "-" for a log without ground truth.
+    const std::vector<std::string> files = split(a.truth, ',');
+    if (files.size() != logs.size())
+      throw std::runtime_error("--truth: " + std::to_string(files.size()) + " file(s) for " +
+                               std::to_string(logs.size()) +
+                               " --logs folder(s): expected one per log, in order ('-' for none)");
+    for (std::size_t i = 0; i < files.size(); ++i)
+      if (files[i] != "-") calibrate::read_truth(files[i], logs[i]);
+  }
   if (!a.validate.empty())
     for (const std::string& d : split(a.validate, ',')) held_out.push_back(calibrate::read_log(d));
   for (const auto& l : logs) calibrate::check_moving(l);
@@ -79,6 +89,11 @@ void run(const CalibrateArgs& a) {
   std::printf("%-10s %-28s %17s  %17s  %17s  %17s\n", "role", "log", "position [mm]",
               "heading [deg]", "v [mm/s]", "w [deg/s]");
   for (const auto& l : r.logs) print_gap(l.validation ? "validation" : "fit", l);
+  for (const auto& l : r.logs)
+    if (!l.log->truth.empty())
+      std::printf("truth: %s: %zu measured poses, true position RMS %.1f -> %.1f mm\n",
+                  l.log->truth_file.string().c_str(), l.log->truth.size(), l.truth_before * 1000,
+                  l.truth_after * 1000);
   const auto files = calibrate::write_calibration(a.out, nominal, r);
   std::printf(
       "\nreplays: %d firmware, %d bullet (one Bullet replay %.2f s); wrote %zu files in %s\n",
@@ -96,6 +111,10 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_option("--logs", a->logs, "Log folders (excite --out) to fit, comma-separated")
       ->required();
   cmd->add_option("--validate", a->validate, "Held-out log folders, comma-separated");
+  cmd->add_option("--truth", a->truth,
+                  "Measured poses, one CSV per --logs folder in order ('-' for none): t,x,y,theta "
+                  "(motion capture) or lap,x,y,theta (UMBmark lap end poses), in the frame of the "
+                  "robot's start");
   cmd->add_option("--params", a->params,
                   "Parameters to free, comma-separated profile keys (default: the default set)");
   cmd->add_option("--stages", a->stages, "firmware (fast plant) and/or bullet")

@@ -196,10 +196,16 @@ SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOpti
   } catch (const std::invalid_argument& e) {
     fail(profile, std::string("body variation: ") + e.what());
   }
-  const double scale = options.wheel_radius_scale;
-  if (!std::isfinite(scale) || !(scale > 0))
-    fail(profile, "wheel_radius_scale: expected a finite number > 0, got " + std::to_string(scale));
-  const auto rest = rest_frames(model);
+  for (const auto& [key, value] :
+       {std::pair<const char*, double>{"wheel_radius_scale", options.wheel_radius_scale},
+        {"wheel_radius_scale_left", options.wheel_radius_scale_left},
+        {"wheel_radius_scale_right", options.wheel_radius_scale_right},
+        {"track_scale", options.track_scale}})
+    if (!std::isfinite(value) || !(value > 0))
+      fail(profile,
+           std::string(key) + ": expected a finite number > 0, got " + std::to_string(value));
+  const double side_scale[2] = {options.wheel_radius_scale * options.wheel_radius_scale_left,
+                                options.wheel_radius_scale * options.wheel_radius_scale_right};
   // A profile built or changed in code may set only the single-joint names: when they disagree
   // with the list's first, the single name is what the caller meant.
   const std::vector<std::string>* lists[2] = {&profile.left_wheel_joints,
@@ -208,11 +214,18 @@ SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOpti
   std::vector<std::string> fallback[2] = {{profile.left_wheel_joint}, {profile.right_wheel_joint}};
   for (int i = 0; i < 2; ++i)
     if (lists[i]->empty() || lists[i]->front() != *singles[i]) lists[i] = &fallback[i];
+  if (options.track_scale != 1)
+    for (int i = 0; i < 2; ++i)
+      for (const std::string& name : *lists[i])
+        if (const int j = model.joint_index(name); j >= 0)
+          model.joints[j].origin.translation().y() *= options.track_scale;
+  const auto rest = rest_frames(model);
   const std::string keys[2] = {"left_wheel_joint", "right_wheel_joint"};
   double base_height = 0;
   std::vector<int> wheel_links;      // the drive wheels' links
   std::vector<double> wheel_bottom;  // their lowest point's z in the root frame
   std::vector<std::string> all_names;
+  double centre_y[2] = {0, 0};
   for (int i = 0; i < 2; ++i) {
     for (const std::string& name : *lists[i]) {
       const std::string where = keys[i] + " '" + name + "'";
@@ -240,7 +253,7 @@ SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOpti
         const bool cylinder = c.geometry.type == Geometry::Type::Cylinder &&
                               std::abs(f.linear().col(2).dot(axis)) > 1 - 1e-6;
         if (cylinder || c.geometry.type == Geometry::Type::Sphere) {
-          if (scale != 1) {
+          if (const double scale = side_scale[i]; scale != 1) {
             // The tyre visual of the same radius follows, so a render shows the wheel that rolls.
             for (UrdfVisual& v : link.visuals)
               if (v.geometry.type == c.geometry.type && v.geometry.size.x() == c.geometry.size.x())
@@ -250,7 +263,8 @@ SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOpti
             else
               c.geometry.size.head<2>() *= scale;
           }
-          if (joints_[i].empty()) radius_[i] = c.geometry.size.x();
+          if (joints_[i].empty())
+            radius_[i] = c.geometry.size.x(), centre_y[i] = f.translation().y();
           base_height = std::max(base_height, c.geometry.size.x() - f.translation().z());
           wheel_links.push_back(joint.child);
           wheel_bottom.push_back(f.translation().z() - c.geometry.size.x());
@@ -268,6 +282,7 @@ SimRobot::SimRobot(World& world, const RobotProfile& profile, const SimRobotOpti
       signs_[i].push_back(sign);
     }
   }
+  separation_ = std::abs(centre_y[0] - centre_y[1]);
   base_height =
       check_stance(model, rest, profile, all_names, wheel_links, wheel_bottom, base_height);
 

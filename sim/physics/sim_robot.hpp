@@ -30,6 +30,12 @@ struct SimRobotOptions {
   // True drive-wheel radius against the URDF's (both tyres, collision and visual): the firmware
   // still believes the profile's firmware.wheel_radius_*, so this is a real odometry error.
   double wheel_radius_scale = 1;
+  // Each side's tyre against the URDF's, on top of wheel_radius_scale (a worn or unevenly
+  // inflated tyre), and the track: each drive joint's lateral offset from its parent link times
+  // track_scale. The firmware's beliefs stay the profile's: real odometry errors, as UMBmark
+  // measures them.
+  double wheel_radius_scale_left = 1, wheel_radius_scale_right = 1;
+  double track_scale = 1;
 };
 
 class SimRobot {
@@ -58,6 +64,8 @@ class SimRobot {
   double wheel_speed_right() const;  // rad/s, + forward
   double wheel_radius_left() const { return radius_[0]; }   // m, from the URDF's collision
   double wheel_radius_right() const { return radius_[1]; }  // m
+  // m: lateral distance between the first drive wheels' collision centres at rest.
+  double wheel_separation() const { return separation_; }
   // URDF joint indices of a side's drive wheels (0 left, 1 right).
   const std::vector<int>& wheel_joints(int side) const { return joints_[side]; }
   WheelDuty duty() const { return duty_; }              // as last set by the firmware
@@ -79,6 +87,7 @@ class SimRobot {
   std::vector<int> joints_[2];    // URDF joint indices, left and right
   std::vector<double> signs_[2];  // +1 where the joint's positive rotation drives forward
   double radius_[2] = {0, 0};
+  double separation_ = 0;
   std::int64_t servo_every_ = 1;  // physics steps per servo period
   std::int64_t servo_ticks_ = 0;  // servo ticks run, when the step does not divide the period
   WheelDuty duty_;

@@ -184,6 +184,34 @@ TEST_F(CalibrateLog, ALogOfTheRobotAtRestIsRefused) {
   EXPECT_NO_THROW(check_moving(sample()));
 }
 
+TEST_F(CalibrateLog, MeasuredPosesAreReadByTimeOrByLapAndBadOnesRefusedByLine) {
+  CommandLog log = sample();  // 30 rows: 0 to 2.9 s
+  fs::create_directories(dir_);
+  const fs::path file = dir_ / "truth.csv";
+  std::ofstream(file) << "t,x,y,theta\n0,0,0,0\n0.05,0.001,0,0.01\n2.9,0.5,-0.1,1\n";
+  read_truth(file, log);
+  ASSERT_EQ(log.truth.size(), 3u);
+  EXPECT_EQ(log.truth[1].t, 0.05);
+  EXPECT_EQ(log.truth[2].pose.theta, 1);
+  EXPECT_EQ(log.truth_file, file);
+  auto refused = [&](const std::string& text, std::initializer_list<std::string> parts) {
+    std::ofstream(file) << text;
+    CommandLog l = sample();
+    l.plan_yaml = "name: s\nperiod: 0.1\nsegments:\n  - {type: rest, duration: 3}\n";
+    test::expect_error([&] { read_truth(file, l); }, parts);
+    EXPECT_TRUE(l.truth.empty());
+  };
+  refused("time,x,y,theta\n0,0,0,0\n", {file.string() + ":1:", "t,x,y,theta", "lap,x,y,theta"});
+  refused("t,x,y,theta\n0,0,0,0\n3.5,0,0,0\n",
+          {file.string() + ":3:", "3.5 s is outside the log (0 to 2.9 s"});
+  refused("t,x,y,theta\n1,0,0,0\n1,0,0,0\n", {file.string() + ":3:", "not after the row before"});
+  refused("t,x,y,theta\n1,0,zero,0\n", {file.string() + ":2:", "y: expected a number"});
+  refused("t,x,y,theta\n1,0,0\n", {file.string() + ":2:", "3 fields, expected 4"});
+  // Laps count the plan's squares: a plan of rest has none.
+  refused("lap,x,y,theta\n1,0,0,0\n",
+          {file.string() + ":2:", "lap: expected a whole number in [1, 0]"});
+}
+
 TEST_F(CalibrateLog, ARunsLogIsReadByItsCommandColumns) {
   fs::create_directories(dir_);
   std::ofstream(dir_ / "log.csv")
