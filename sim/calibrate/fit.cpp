@@ -44,11 +44,14 @@ const std::vector<ParamSpec>& parameter_specs() {
       {"body.wheel_radius_left", 0.05, 0.2, 0.01, 1e-4, "m", false},
       {"body.wheel_radius_right", 0.05, 0.2, 0.01, 1e-4, "m", false},
       {"body.wheel_separation", 0.1, 1, 0.03, 3e-4, "m", false},
-      // Mass, payload offset and friction act through dynamics the wheel loop hides.
-      {"body.payload_mass", 0, 30, 2, 0.05, "kg", false},
-      {"body.payload_x", -0.25, 0.25, 0.05, 0.002, "m", false},
-      {"body.tyre_friction", 0.1, 2, 0.5, 0.01, "coefficient", false},
-      {"body.caster_friction", 0, 0.3, 0.01, 0.0005, "N m", false},
+      // Mass, payload offset and friction act through dynamics the wheel loop hides: on the
+      // reports (whole mm/s, a tenth of a degree) a staircase in them, whose slope a 2 % secant
+      // misreads as a sharp optimum (a 5 kg payload fitted as 2.1 kg, SE 0.1 kg, on a short
+      // plan). The secant step is half their scale: the staircase's true slope.
+      {"body.payload_mass", 0, 30, 2, 1, "kg", false},
+      {"body.payload_x", -0.25, 0.25, 0.05, 0.025, "m", false},
+      {"body.tyre_friction", 0.1, 2, 0.5, 0.25, "coefficient", false},
+      {"body.caster_friction", 0, 0.3, 0.01, 0.005, "N m", false},
   };
   return specs;
 }
@@ -62,6 +65,11 @@ std::vector<ParamSpec> parse_params(const std::string& list) {
   }
   if (list.empty() || list == "default") return out;
   for (const std::string& key : split(list, ',')) {
+    if (key == "default") {  // the default set among other keys
+      for (const ParamSpec& s : parameter_specs())
+        if (s.by_default) out.push_back(s);
+      continue;
+    }
     if (key.starts_with("firmware.wheel_radius") || key == "firmware.wheel_separation")
       throw std::invalid_argument(
           "--params: " + key +

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <random>
 
+#include "sim/calibrate/excite.hpp"
 #include "sim/calibrate/fit.hpp"
 #include "sim/calibrate/plan.hpp"
 #include "sim/calibrate/replay.hpp"
@@ -212,6 +213,46 @@ TEST(CalibrateTruth, WithoutTruthTheGeometryIsReportedAsNeedingItAndLeftAtItsPri
   EXPECT_EQ(result(r, "body.wheel_radius_left").nominal, kRadius);
   EXPECT_EQ(r.body, Body{});
   EXPECT_TRUE(result(r, "firmware.trans_latency").identifiable);
+}
+
+}  // namespace
+}  // namespace tracklab::calibrate
+
+namespace tracklab::calibrate {
+namespace {
+
+// A payload on the top plate: the wheel loop (PI at 200 Hz, a current limit far above what the
+// plan's 0.3 m/s^2 ramps need) holds the rim speeds to the profile's ramps whatever the mass, so
+// the wheel-level reports barely see it: the fit must say so, not fit it to noise.
+TEST(CalibrateBody, APayloadTheWheelLoopHidesIsReportedUnidentifiable) {
+  const RobotProfile nominal = load_profile(test::kShippedProfile);
+  SimOptions so;
+  so.world.floor.friction = Scenario::World{}.floor_friction;
+  so.robot.body.payload_mass = 5;
+  SimBackend real(nominal, so);
+  const CommandLog log = record(real,
+                                parse_plan(R"(name: short
+period: 0.1
+segments:
+  - {type: step, v: 0.3, hold: 2, rest: 1}
+  - {type: stop_and_go, v: 0.4, go: 1.0, stop: 1.0, repeat: 1}
+  - {type: step, w: 1.0, hold: 1.5, rest: 1}
+)",
+                                           "short"),
+                                identify_backend(real, "pioneer3dx"));
+  FitOptions o;
+  o.params = parse_params("body.payload_mass");
+  o.firmware_stage = false;
+  o.bullet_evaluations = 15;
+  const FitResult r = fit(nominal, {log}, {}, o);
+  const ParamResult& p = result(r, "body.payload_mass");
+  std::printf("payload: %s\n", p.why.c_str());
+  // Measured: the fit cannot find the 5 kg (it stops near 2 kg), and its standard error over a
+  // 1 kg secant is about 1.4 kg: not identifiable, left at the prior.
+  EXPECT_FALSE(p.identifiable);
+  EXPECT_NE(p.why.find("standard error"), std::string::npos) << p.why;
+  EXPECT_EQ(p.fitted, 0);
+  EXPECT_EQ(r.body.payload_mass, 0);
 }
 
 }  // namespace
