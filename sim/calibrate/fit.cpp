@@ -4,11 +4,15 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
+#include <functional>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 
 #include "sim/core/angle.hpp"
 #include "sim/core/format.hpp"
@@ -168,6 +172,33 @@ double seconds_since(clock_type::time_point t0) {
   return std::chrono::duration<double>(clock_type::now() - t0).count();
 }
 
+// f(0) ... f(n - 1) on `jobs` threads (0: one per core; at most n), each index on its own: the
+// results (written by f to its own index's slot) do not depend on the thread count. The first
+// exception by index is rethrown once all are done.
+void parallel_for(unsigned jobs, std::size_t n, const std::function<void(std::size_t)>& f) {
+  if (jobs == 0) jobs = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t threads = std::min<std::size_t>(jobs, n);
+  std::vector<std::exception_ptr> errors(n);
+  auto work = [&](std::atomic<std::size_t>& next) {
+    for (std::size_t i = next++; i < n; i = next++) {
+      try {
+        f(i);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    }
+  };
+  std::atomic<std::size_t> next = 0;
+  if (threads <= 1) {
+    work(next);
+  } else {
+    std::vector<std::jthread> pool;
+    for (std::size_t t = 0; t < threads; ++t) pool.emplace_back([&] { work(next); });
+  }
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
 // The problem over the free parameters, in scaled units (value / scale).
 class Problem {
  public:
@@ -236,12 +267,14 @@ class Problem {
       Plant plant;
       double best;
       std::vector<double> best_v;
-    } data{this, &free, &which, x0, plant, std::numeric_limits<double>::infinity(), {}};
+      int evaluations;  // this search's own (others may run beside it on other threads)
+    } data{this, &free, &which, x0, plant, std::numeric_limits<double>::infinity(), {}, 0};
     data.best_v.resize(n);
     for (unsigned i = 0; i < n; ++i)
       data.best_v[i] = std::clamp(x0[static_cast<Eigen::Index>(which[i])], lo[i], hi[i]);
     auto objective = [](const std::vector<double>& v, std::vector<double>&, void* d) {
       auto* data = static_cast<Data*>(d);
+      ++data->evaluations;
       Eigen::VectorXd xv = data->x;
       for (std::size_t i = 0; i < v.size(); ++i)
         xv[static_cast<Eigen::Index>((*data->which)[i])] = v[i];
@@ -272,7 +305,7 @@ class Problem {
         step[i] = std::min(initial_step, 0.45 * (hi[i] - lo[i])) * std::pow(0.6, restart);
       opt.set_initial_step(step);
       opt.set_min_objective(objective, &data);
-      const int before = evaluations_;
+      const int before = data.evaluations;
       std::vector<double> start = data.best_v;
       double f = 0;
       try {
@@ -280,7 +313,7 @@ class Problem {
       } catch (const nlopt::roundoff_limited&) {
       } catch (const nlopt::forced_stop&) {
       }
-      left -= evaluations_ - before;
+      left -= data.evaluations - before;
       if (!(data.best < last_best * (1 - 1e-6))) break;
       last_best = data.best;
     }
@@ -312,15 +345,20 @@ class Problem {
       const long top = static_cast<long>(std::floor(free[i].hi / tick - 0.5));
       const long lo = reach > 0 ? std::max(0L, here - reach) : 0;
       const long hi = reach > 0 ? std::min(top, here + reach) : top;
+      // Each candidate on its own (in parallel), the best taken in tick order.
+      std::vector<long> ticks;
+      for (long k = lo; k <= hi; k += stride) ticks.push_back(k);
+      std::vector<Eigen::VectorXd> xs(ticks.size(), x);
+      std::vector<double> costs(ticks.size());
+      parallel_for(opt_.jobs, ticks.size(), [&](std::size_t n) {
+        xs[n][c] = on_tick(ticks[n], tick, free[i]) / s;
+        if (inner > 0) xs[n] = minimise(free, xs[n], partners, plant, inner, 0.1);
+        costs[n] = cost(stacked(model_at(free, xs[n]), plant));
+      });
       double best = std::numeric_limits<double>::infinity();
       Eigen::VectorXd best_x = x;
-      for (long k = lo; k <= hi; k += stride) {
-        Eigen::VectorXd xk = x;
-        xk[c] = on_tick(k, tick, free[i]) / s;
-        if (inner > 0) xk = minimise(free, xk, partners, plant, inner, 0.1);
-        const double cst = cost(stacked(model_at(free, xk), plant));
-        if (cst < best) best = cst, best_x = xk;
-      }
+      for (std::size_t n = 0; n < ticks.size(); ++n)
+        if (costs[n] < best) best = costs[n], best_x = xs[n];
       x = best_x;
     }
     return x;
@@ -336,7 +374,7 @@ class Problem {
   Eigen::MatrixXd jacobian(const std::vector<ParamSpec>& free, const Eigen::VectorXd& x,
                            const Eigen::VectorXd& r0, Plant plant) {
     Eigen::MatrixXd J(r0.size(), static_cast<Eigen::Index>(free.size()));
-    for (std::size_t i = 0; i < free.size(); ++i) {
+    parallel_for(opt_.jobs, free.size(), [&](std::size_t i) {
       const auto c = static_cast<Eigen::Index>(i);
       double h = std::max(needs_truth(free[i].key) ? 0 : 0.02 * std::abs(x[c]),
                           free[i].min_step / free[i].scale);
@@ -345,7 +383,7 @@ class Problem {
       Eigen::VectorXd xh = x;
       xh[c] += h;
       J.col(c) = (stacked(model_at(free, xh), plant) - r0) / h;
-    }
+    });
     return J;
   }
 
@@ -357,7 +395,7 @@ class Problem {
   const DriveGeometry& urdf_;
   const std::vector<CommandLog>& logs_;
   const FitOptions& opt_;
-  int evaluations_ = 0;
+  std::atomic<int> evaluations_ = 0;
 };
 
 // The replay's true pose at robot time t, linear between the rows around it (the heading along
@@ -761,11 +799,17 @@ FitResult fit(const RobotProfile& nominal, const std::vector<CommandLog>& logs,
     LogFit lf;
     lf.log = &log;
     lf.validation = held_out;
-    const auto t0 = clock_type::now();
     std::vector<Pose2> truth_before, truth_after;
-    lf.sim_before = replay(nominal, log, Plant::bullet, {}, &truth_before);
-    if (res.seconds_replay == 0) res.seconds_replay = seconds_since(t0);
-    lf.sim_after = replay(res.profile, log, Plant::bullet, res.body, &truth_after);
+    double seconds = 0;
+    parallel_for(o.jobs, 2, [&](std::size_t k) {
+      const auto t0 = clock_type::now();
+      if (k == 0)
+        lf.sim_before = replay(nominal, log, Plant::bullet, {}, &truth_before),
+        seconds = seconds_since(t0);
+      else
+        lf.sim_after = replay(res.profile, log, Plant::bullet, res.body, &truth_after);
+    });
+    if (res.seconds_replay == 0) res.seconds_replay = seconds;
     lf.truth_before = truth_rms(log, truth_before);
     lf.truth_after = truth_rms(log, truth_after);
     lf.before = sim_to_real_gap(log, lf.sim_before);

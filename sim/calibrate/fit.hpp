@@ -60,6 +60,10 @@ struct FitOptions {
   // A parameter is unidentifiable beyond these: standard error against its value, and the
   // largest |correlation| with another freed parameter.
   double max_relative_se = 0.25, max_correlation = 0.98;
+  // Threads for the replays that do not depend on each other (a Jacobian's columns, a latency
+  // scan's candidates, the gap's before and after); 0: one per core. The result is the same,
+  // to the bit, for any number.
+  unsigned jobs = 1;
   std::function<void(const std::string&)> print;  // progress lines; none when empty
 };
 

@@ -23,6 +23,7 @@ namespace {
 struct CalibrateArgs {
   std::string profile, logs, validate, truth, params, out, stages = "firmware,bullet";
   int firmware_evaluations = 400, bullet_evaluations = 30;
+  unsigned jobs = 0;
 };
 
 void print_gap(const char* role, const calibrate::LogFit& l) {
@@ -54,6 +55,7 @@ void run(const CalibrateArgs& a) {
   }
   o.firmware_evaluations = a.firmware_evaluations;
   o.bullet_evaluations = a.bullet_evaluations;
+  o.jobs = a.jobs;
   o.print = [](const std::string& line) {
     std::printf("%s\n", line.c_str());
     std::fflush(stdout);
@@ -124,6 +126,9 @@ void add_calibrate_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--bullet-evaluations", a->bullet_evaluations,
                   "Replay budget of the Bullet stage")
+      ->capture_default_str();
+  cmd->add_option("--jobs,-j", a->jobs,
+                  "Threads for independent replays; 0: one per core (the fit is the same for any)")
       ->capture_default_str();
   cmd->add_option("--out", a->out, "Folder for profile.yaml, calibration.json and index.html")
       ->required();

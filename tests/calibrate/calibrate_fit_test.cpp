@@ -173,6 +173,36 @@ TEST(CalibrateFit, AChannelThePlanDoesNotExciteIsReportedUnidentifiableAndLeftAt
   EXPECT_NEAR(t.fitted, 0.09, 0.010);
 }
 
+TEST(CalibrateFit, TheFitIsTheSameToTheBitOnOneThreadOrThree) {
+  test::ProfileCopy copy("tracklab_calib");
+  const RobotProfile truth =
+      load_profile(perturbed(copy, {{"trans_latency", "0.09"}, {"trans_decel", "0.24"}}));
+  const RobotProfile nominal = load_profile(test::kShippedProfile);
+  std::vector<CommandLog> logs;
+  {
+    test::ServedRobot robot(truth.file);
+    logs.push_back(robot.record(parse_plan(kLinearPlan, "linear")));
+  }
+  FitOptions o;
+  o.params = specs({"firmware.trans_latency", "firmware.trans_accel", "firmware.trans_decel"});
+  o.firmware_evaluations = 60;
+  o.bullet_evaluations = 8;
+  o.jobs = 1;
+  const FitResult one = fit(nominal, logs, {}, o);
+  o.jobs = 3;
+  const FitResult three = fit(nominal, logs, {}, o);
+  ASSERT_EQ(one.params.size(), three.params.size());
+  for (std::size_t i = 0; i < one.params.size(); ++i) {
+    EXPECT_EQ(one.params[i].fitted, three.params[i].fitted) << one.params[i].spec.key;
+    EXPECT_EQ(one.params[i].se, three.params[i].se) << one.params[i].spec.key;
+  }
+  EXPECT_EQ(one.evaluations_firmware, three.evaluations_firmware);
+  EXPECT_EQ(one.evaluations_bullet, three.evaluations_bullet);
+  EXPECT_EQ(one.correlation, three.correlation);
+  EXPECT_EQ(one.logs[0].after.position, three.logs[0].after.position);
+  EXPECT_EQ(one.logs[0].rms_after, three.logs[0].rms_after);
+}
+
 TEST(CalibrateFit, ALogOfTheRobotAtRestIsRefused) {
   const RobotProfile nominal = load_profile(test::kShippedProfile);
   std::vector<CommandLog> logs;
