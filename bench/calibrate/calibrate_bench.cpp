@@ -6,8 +6,11 @@
 // of one replay measured in the same run.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <string>
 
 #include "bench/support/ratio_reporter.hpp"
@@ -70,7 +73,10 @@ void replay_firmware(benchmark::State& state) {
 }
 
 calibrate::FitResult last_fit;
+std::map<int, calibrate::FitResult> fit_by_jobs;
+std::map<int, double> wall_by_jobs;  // s
 
+// state.range(0): FitOptions::jobs.
 void calibrate_default(benchmark::State& state) {
   const std::vector<calibrate::CommandLog> logs{recorded()};
   calibrate::FitOptions o;
@@ -79,14 +85,27 @@ void calibrate_default(benchmark::State& state) {
       "firmware.trans_latency,firmware.rot_latency,firmware.trans_accel,firmware.trans_decel,"
       "firmware.rot_accel,firmware.rot_decel,motor.current_limit,firmware.kp,firmware.ki,"
       "motor.torque_constant");
-  for (auto _ : state) last_fit = calibrate::fit(nominal(), logs, {}, o);
+  o.jobs = static_cast<unsigned>(state.range(0));
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    last_fit = calibrate::fit(nominal(), logs, {}, o);
+    wall_by_jobs[static_cast<int>(state.range(0))] =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  fit_by_jobs[static_cast<int>(state.range(0))] = last_fit;
   state.counters["replays_firmware"] = last_fit.evaluations_firmware;
   state.counters["replays_bullet"] = last_fit.evaluations_bullet;
 }
 
 BENCHMARK(replay_bullet)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(replay_firmware)->Unit(benchmark::kMillisecond)->Iterations(20);
-BENCHMARK(calibrate_default)->Unit(benchmark::kSecond)->Iterations(1);
+// Wall time: with jobs > 1 the replays run on other threads than the one timed for CPU.
+BENCHMARK(calibrate_default)
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1);
 
 void summary(const tracklab::bench::Timings& timings) {
   tracklab::bench::Timings s;
@@ -97,13 +116,25 @@ void summary(const tracklab::bench::Timings& timings) {
     std::printf("  one replay: bullet %.2f s, firmware %.3f s (%.0fx cheaper)\n",
                 s.at("replay_bullet"), s.at("replay_firmware"),
                 s.at("replay_bullet") / s.at("replay_firmware"));
+  for (const auto& [jobs, sec] : wall_by_jobs)
+    std::printf("  calibrate on %d thread(s): %.1f s wall%s\n", jobs, sec,
+                s.count("replay_bullet")
+                    ? (" = " + std::to_string(std::lround(sec / s.at("replay_bullet"))) +
+                       " Bullet replays' worth")
+                          .c_str()
+                    : "");
+  if (fit_by_jobs.count(1) && fit_by_jobs.count(2)) {
+    bool same = true;
+    for (std::size_t i = 0; i < fit_by_jobs[1].params.size(); ++i)
+      same = same && fit_by_jobs[1].params[i].fitted == fit_by_jobs[2].params[i].fitted &&
+             fit_by_jobs[1].params[i].se == fit_by_jobs[2].params[i].se;
+    std::printf("  jobs 1 and 2: %s\n", same ? "the same fit to the bit" : "FITS DIFFER");
+  }
   if (s.count("calibrate_default") && s.count("replay_bullet")) {
     std::printf(
-        "  calibrate, %zu parameters: %.1f s CPU (goal < 120 s on 2 cores) = %.0f Bullet "
-        "replays' worth (%d firmware + %d Bullet replays run)\n",
-        last_fit.params.size(), s.at("calibrate_default"),
-        s.at("calibrate_default") / s.at("replay_bullet"), last_fit.evaluations_firmware,
-        last_fit.evaluations_bullet);
+        "  calibrate, %zu parameters (goal < 120 s on 2 cores): %d firmware + %d Bullet replays "
+        "run\n",
+        last_fit.params.size(), last_fit.evaluations_firmware, last_fit.evaluations_bullet);
     for (const auto& p : last_fit.params)
       std::printf("    %-24s nominal %-10.5g truth %-10.5g fitted %-10.5g SE %-9.2g %s\n",
                   p.spec.key.c_str(), p.nominal, truth_of(p.spec.key, p.nominal), p.fitted, p.se,

@@ -79,7 +79,8 @@ std::vector<ParamSpec> parse_params(const std::string& list) {
           "--params: " + key +
           ": what the firmware believes is the robot's configuration (its odometry counts with "
           "it), not a fit; the radii and track the robot really has are body.wheel_radius_left, "
-          "body.wheel_radius_right and body.wheel_separation (with --truth)");
+          "body.wheel_radius_right and body.wheel_separation, fitted against ground truth "
+          "(--truth)");
     bool found = false;
     for (const ParamSpec& s : parameter_specs())
       if (s.key == key) {

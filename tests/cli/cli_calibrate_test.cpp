@@ -5,7 +5,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "sim/robot/profile.hpp"
 #include "tests/support/cli.hpp"
@@ -118,6 +120,85 @@ TEST_F(CliCalibrate, ALogAtRestIsRefusedAndNothingIsWritten) {
                      " --params firmware.wheel_radius_left --out " + (dir_ / "cal").string());
   EXPECT_NE(p.rc, 0);
   EXPECT_NE(p.output.find("ground truth"), std::string::npos) << p.output;
+}
+
+// The recording's own x_true, y_true, theta_true (under sim) as a motion-capture file.
+std::string truth_csv(const fs::path& excite_csv) {
+  std::istringstream in(slurp(excite_csv));
+  std::string line, out = "t,x,y,theta\n";
+  std::getline(in, line);
+  double t0 = -1;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+    const double t = std::stod(f[1]);
+    if (t0 < 0) t0 = t;
+    out += std::to_string(t - t0) + "," + f[16] + "," + f[17] + "," + f[18] + "\n";
+  }
+  return out;
+}
+
+TEST_F(CliCalibrate, GroundTruthFreesTheDriveGeometryAndBadLogsOrTruthAreRefusedByLine) {
+  const fs::path log = dir_ / "log";
+  ASSERT_EQ(
+      test::tracklab("excite --backend sim --plan " + plan_.string() + " --out " + log.string()).rc,
+      0);
+  const fs::path truth = dir_ / "mocap.csv";
+  std::ofstream(truth) << truth_csv(log / "excite.csv");
+  const fs::path out = dir_ / "cal";
+  // The nominal robot: its geometry is the URDF's, and the fit keeps it within a tenth of a mm.
+  auto r = test::tracklab("calibrate --logs " + log.string() + " --truth " + truth.string() +
+                          " --params firmware.trans_latency,body.wheel_radius_left,"
+                          "body.wheel_radius_right --bullet-evaluations 6 --jobs 2 --out " +
+                          out.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find("truth: " + truth.string() + ": 105 measured poses"), std::string::npos)
+      << r.output;
+  EXPECT_NE(slurp(out / "calibration.json").find("\"truth_after\""), std::string::npos);
+  const std::string yaml = slurp(out / "profile.yaml");
+  const std::string key = "#   body.wheel_radius_left: ";
+  const auto at = yaml.find(key);
+  ASSERT_NE(at, std::string::npos) << yaml;
+  EXPECT_NEAR(std::stod(yaml.substr(at + key.size())), 0.0975, 1e-4) << yaml;
+  EXPECT_NO_THROW(load_profile(out / "profile.yaml"));
+
+  // Without --truth the geometry needs it, and says so.
+  r = test::tracklab("calibrate --logs " + log.string() +
+                     " --params firmware.trans_latency,body.wheel_separation --stages firmware "
+                     "--out " +
+                     (dir_ / "cal2").string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  EXPECT_NE(r.output.find("body.wheel_separation: needs ground truth (--truth)"), std::string::npos)
+      << r.output;
+
+  // Bad input, each refused naming the file and line, nothing written: a truncated log, a
+  // duplicated report, a truth file with a bad row, a --truth per log miscounted.
+  const std::string csv = slurp(log / "excite.csv");
+  auto refused = [&](const std::string& args, const std::string& what) {
+    const fs::path bad_out = dir_ / "bad";
+    const auto b = test::tracklab("calibrate " + args + " --out " + bad_out.string());
+    EXPECT_NE(b.rc, 0) << args;
+    EXPECT_NE(b.output.find(what), std::string::npos) << b.output;
+    EXPECT_FALSE(fs::exists(bad_out)) << args;
+  };
+  const fs::path cut = dir_ / "cut";
+  fs::create_directories(cut);
+  fs::copy_file(log / "excite.yaml", cut / "excite.yaml");
+  std::ofstream(cut / "excite.csv") << csv.substr(0, csv.size() - 30);
+  refused("--logs " + cut.string(), (cut / "excite.csv").string() + ":106: the last row");
+  const fs::path twice = dir_ / "twice";
+  fs::create_directories(twice);
+  fs::copy_file(log / "excite.yaml", twice / "excite.yaml");
+  const std::size_t row3 = csv.find('\n', csv.find('\n', csv.find('\n') + 1) + 1) + 1;
+  const std::string third = csv.substr(row3, csv.find('\n', row3) + 1 - row3);
+  std::ofstream(twice / "excite.csv") << csv.substr(0, row3) + third + csv.substr(row3);
+  refused("--logs " + twice.string(), (twice / "excite.csv").string() + ":5:");
+  std::ofstream(dir_ / "bad.csv") << "t,x,y,theta\n0,0,0,0\n0.1,0,north,0\n";
+  refused("--logs " + log.string() + " --truth " + (dir_ / "bad.csv").string(),
+          (dir_ / "bad.csv").string() + ":3: y: expected a number");
+  refused("--logs " + log.string() + " --truth " + truth.string() + "," + truth.string(),
+          "--truth: 2 file(s) for 1 --logs folder(s)");
 }
 
 TEST_F(CliCalibrate, ARunsLogIsReplayedByItsCommands) {
