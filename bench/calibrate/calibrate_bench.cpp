@@ -19,6 +19,7 @@
 #include "sim/calibrate/plan.hpp"
 #include "sim/calibrate/replay.hpp"
 #include "sim/experiment/scenario.hpp"
+#include "sim/physics/sim_backend.hpp"
 #include "sim/session/backends.hpp"
 
 namespace {
@@ -97,8 +98,31 @@ void calibrate_default(benchmark::State& state) {
   state.counters["replays_bullet"] = last_fit.evaluations_bullet;
 }
 
+// Whether the default plan excites a payload: 5 kg on the "real" robot (otherwise nominal),
+// body.payload_mass freed alone on the Bullet stage.
+calibrate::ParamResult payload_result;
+void payload_default(benchmark::State& state) {
+  static const calibrate::CommandLog log = [] {
+    SimOptions so;
+    so.world.floor.friction = Scenario::World{}.floor_friction;
+    so.robot.body.payload_mass = 5;
+    SimBackend real(nominal(), so);
+    return calibrate::record(real,
+                             calibrate::load_plan(std::filesystem::path(TRACKLAB_SOURCE_DIR) /
+                                                  "worlds/excite/default.yaml"),
+                             calibrate::identify_backend(real, "pioneer3dx"));
+  }();
+  calibrate::FitOptions o;
+  o.params = calibrate::parse_params("body.payload_mass");
+  o.firmware_stage = false;
+  o.bullet_evaluations = 15;
+  o.jobs = 2;
+  for (auto _ : state) payload_result = calibrate::fit(nominal(), {log}, {}, o).params[0];
+}
+
 BENCHMARK(replay_bullet)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(replay_firmware)->Unit(benchmark::kMillisecond)->Iterations(20);
+BENCHMARK(payload_default)->UseRealTime()->Unit(benchmark::kSecond)->Iterations(1);
 // Wall time: with jobs > 1 the replays run on other threads than the one timed for CPU.
 BENCHMARK(calibrate_default)
     ->Arg(1)
@@ -116,6 +140,11 @@ void summary(const tracklab::bench::Timings& timings) {
     std::printf("  one replay: bullet %.2f s, firmware %.3f s (%.0fx cheaper)\n",
                 s.at("replay_bullet"), s.at("replay_firmware"),
                 s.at("replay_bullet") / s.at("replay_firmware"));
+  if (!payload_result.spec.key.empty())
+    std::printf("  default plan, 5 kg payload: fitted %.3g kg, SE %.3g kg, %s\n",
+                payload_result.fitted, payload_result.se,
+                payload_result.identifiable ? "identifiable"
+                                            : ("unidentifiable: " + payload_result.why).c_str());
   for (const auto& [jobs, sec] : wall_by_jobs)
     std::printf("  calibrate on %d thread(s): %.1f s wall%s\n", jobs, sec,
                 s.count("replay_bullet")
