@@ -118,7 +118,8 @@ void add_calibrate_command(CLI::App& app) {
                   "(motion capture) or lap,x,y,theta (UMBmark lap end poses), in the frame of the "
                   "robot's start");
   cmd->add_option("--params", a->params,
-                  "Parameters to free, comma-separated profile keys (default: the default set)");
+                  "Parameters to free, comma-separated: profile keys and body.* keys, default for "
+                  "the default set (default: the default set)");
   cmd->add_option("--stages", a->stages, "firmware (fast plant) and/or bullet")
       ->capture_default_str();
   cmd->add_option("--firmware-evaluations", a->firmware_evaluations,
