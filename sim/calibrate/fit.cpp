@@ -399,8 +399,8 @@ class Problem {
   std::atomic<int> evaluations_ = 0;
 };
 
-// The replay's true pose at robot time t, linear between the rows around it (the heading along
-// its shorter way): a tenth of a millimetre off the arc at the plans' speeds.
+// A path of one pose per row at robot time t, linear between the rows around it (the heading
+// along its shorter way): the kinematic recount's, read at the measured poses' times.
 Pose2 simulated_truth_at(const CommandLog& log, const std::vector<Pose2>& truth, double t) {
   const auto& rows = log.rows;
   auto it = std::upper_bound(rows.begin(), rows.end(), t,
@@ -504,12 +504,14 @@ Eigen::VectorXd kinematic_geometry(const std::vector<CommandLog>& logs, const Fi
   return x;
 }
 
-// RMS of the simulated true position against the measured one, m (0 without truth).
+// RMS of the simulated true position (replay's `truth`, at log.truth's times) against the
+// measured one, m (0 without truth).
 double truth_rms(const CommandLog& log, const std::vector<Pose2>& truth) {
-  if (log.truth.empty() || truth.size() != log.rows.size()) return 0;
+  if (log.truth.empty() || truth.size() != log.truth.size()) return 0;
   double s = 0;
-  for (const TruthPose& m : log.truth) {
-    const Pose2 p = simulated_truth_at(log, truth, log.rows.front().t + m.t);
+  for (std::size_t j = 0; j < log.truth.size(); ++j) {
+    const TruthPose& m = log.truth[j];
+    const Pose2& p = truth[j];
     s += std::pow(p.x - m.pose.x, 2) + std::pow(p.y - m.pose.y, 2);
   }
   return std::sqrt(s / static_cast<double>(log.truth.size()));
@@ -520,7 +522,7 @@ double truth_rms(const CommandLog& log, const std::vector<Pose2>& truth) {
 Eigen::VectorXd residuals(const CommandLog& log, const std::vector<RobotReport>& sim,
                           const FitOptions& o, const std::vector<Pose2>* truth) {
   const std::size_t per = log.has_wheels ? 7 : 5;
-  const bool with_truth = truth && !log.truth.empty() && truth->size() == sim.size();
+  const bool with_truth = truth && !log.truth.empty() && truth->size() == log.truth.size();
   Eigen::VectorXd r(
       static_cast<Eigen::Index>(sim.size() * per + (with_truth ? 3 * log.truth.size() : 0)));
   Eigen::Index i = 0;
@@ -538,9 +540,9 @@ Eigen::VectorXd residuals(const CommandLog& log, const std::vector<RobotReport>&
     r[i++] = wrap_to_pi(a.odom.theta - b.odom.theta) / o.sigma_heading;
   }
   if (with_truth) {
-    const double t0 = log.rows.front().t;
-    for (const TruthPose& m : log.truth) {
-      const Pose2 p = simulated_truth_at(log, *truth, t0 + m.t);
+    for (std::size_t j = 0; j < log.truth.size(); ++j) {
+      const TruthPose& m = log.truth[j];
+      const Pose2& p = (*truth)[j];
       r[i++] = (p.x - m.pose.x) / o.sigma_truth_position;
       r[i++] = (p.y - m.pose.y) / o.sigma_truth_position;
       r[i++] = wrap_to_pi(p.theta - m.pose.theta) / o.sigma_truth_heading;

@@ -102,8 +102,7 @@ struct FitResult {
 };
 
 // The whitened residuals of one replay against its log, as the fit sees them; with `truth` (the
-// replay's true pose per row) and log.truth, the measured poses against it too, the simulated one
-// interpolated to each measurement's time.
+// replay's true pose at each of log.truth's times, replay()'s) the measured poses against it too.
 Eigen::VectorXd residuals(const CommandLog& log, const std::vector<RobotReport>& sim,
                           const FitOptions& options, const std::vector<Pose2>* truth = nullptr);
 

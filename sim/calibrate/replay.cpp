@@ -101,11 +101,34 @@ std::vector<RobotReport> replay(const RobotProfile& profile, const CommandLog& l
   const auto b = std::make_unique<SimBackend>(profile, sim_options(profile, body));
   whole_steps(log.period, b->step_period(), "bullet");
   if (truth) truth->reserve(log.rows.size());
-  for (const LogRow& row : log.rows) {
+  if (!truth || log.truth.empty()) {
+    for (const LogRow& row : log.rows) {
+      out.push_back(b->read());
+      if (truth) truth->push_back(b->pose());
+      b->write(row.cmd);
+      b->advance(log.period);
+    }
+    b->stop();
+    return out;
+  }
+  // The true pose at each measured pose's time, to the physics step: each period advanced in
+  // pieces that end on the measurements within it.
+  const double dt = b->step_period();
+  const std::int64_t per = std::llround(log.period / dt);
+  std::size_t next = 0;
+  for (std::size_t k = 0; k < log.rows.size(); ++k) {
     out.push_back(b->read());
-    if (truth) truth->push_back(b->pose());
-    b->write(row.cmd);
-    b->advance(log.period);
+    b->write(log.rows[k].cmd);
+    const auto row_step = static_cast<std::int64_t>(k) * per;
+    std::int64_t at = row_step;
+    const bool last = k + 1 == log.rows.size();
+    for (; next < log.truth.size(); ++next) {
+      const std::int64_t step = std::llround(log.truth[next].t / dt);
+      if (!last && step >= row_step + per) break;
+      if (step > at) b->advance(static_cast<double>(step - at) * dt), at = step;
+      truth->push_back(b->pose());
+    }
+    if (!last && at < row_step + per) b->advance(static_cast<double>(row_step + per - at) * dt);
   }
   b->stop();
   return out;

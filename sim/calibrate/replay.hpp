@@ -40,7 +40,8 @@ DriveGeometry drive_geometry(const RobotProfile& profile, const Body& body = {})
 // row k's command is sent, as the recorder does). Throws std::runtime_error when the log's
 // period is not a whole number of the plant's steps or the profile cannot be simulated. `body`
 // acts on the Bullet robot only (the firmware plant has none). `truth`, when given, receives the
-// Bullet robot's true pose at each row, in the frame of its pose at the first (the firmware
+// Bullet robot's true pose, in the frame of its pose at the first row: at each of log.truth's
+// times (to the physics step) when the log has measured poses, else at each row (the firmware
 // plant: nothing).
 std::vector<RobotReport> replay(const RobotProfile& profile, const CommandLog& log, Plant plant,
                                 const Body& body = {}, std::vector<Pose2>* truth = nullptr);
