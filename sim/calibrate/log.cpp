@@ -278,7 +278,7 @@ CommandLog read_log(const std::filesystem::path& path) {
 }
 
 void read_truth(const std::filesystem::path& file, CommandLog& log) {
-  const Table t = read_table(file);
+  const CsvTable t = read_table(file);
   const bool by_time = t.header == std::vector<std::string>{"t", "x", "y", "theta"};
   const bool by_lap = t.header == std::vector<std::string>{"lap", "x", "y", "theta"};
   if (!by_time && !by_lap)
@@ -301,7 +301,7 @@ void read_truth(const std::filesystem::path& file, CommandLog& log) {
   std::vector<TruthPose> out;
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     const auto& f = t.rows[i];
-    const int line = t.lines[i];
+    const int line = static_cast<int>(t.lines[i]);
     auto num = [&](int c) {
       const double v = parse_number(f[c], file, line, t.header[c]);
       if (!std::isfinite(v))
