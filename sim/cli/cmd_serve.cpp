@@ -38,6 +38,7 @@ void add_serve_command(CLI::App& app) {
     double handshake_timeout = arcos::ServerOptions{}.handshake_timeout;
     double idle_timeout = arcos::ServerOptions{}.idle_timeout;
     bool lockstep = false;
+    double lockstep_hold = arcos::ServerOptions{}.lockstep_hold;
     std::string world;  // a scenario YAML: its world (obstacles, map, floor) and start pose
     std::string out;
     std::string video, camera = "top-down", resolution = "1280x720";
@@ -75,6 +76,12 @@ void add_serve_command(CLI::App& app) {
                 "(run --backend arcos --lockstep) holds the world at each report until it has "
                 "sent its command: results independent of the machine's load. Others are served "
                 "as usual; --speed is then a cap");
+  sub->add_option("--lockstep-hold", o->lockstep_hold,
+                  "Wall-clock seconds a lockstep client may hold the world while another client "
+                  "waits; then it is dropped and its robot stopped (a lone client may hold it as "
+                  "long as it likes)")
+      ->check(number_in(0, HUGE_VAL, true))
+      ->capture_default_str();
   sub->add_option("--world", o->world,
                   "Scenario YAML whose world the robots live in: world.obstacles, world.map "
                   "(an ARIA 2D-Map), world.floor_friction; initial_offset is robot 0's start "
@@ -134,6 +141,7 @@ void add_serve_command(CLI::App& app) {
     so.handshake_timeout = o->handshake_timeout;
     so.idle_timeout = o->idle_timeout;
     so.lockstep = o->lockstep;
+    so.lockstep_hold = o->lockstep_hold;
     arcos::Server server(*world, so);
     // The handlers go in before the ports are announced: a client or a script that signals
     // serve as soon as it reads "listening on" gets the orderly stop, not the default exit.

@@ -549,6 +549,8 @@ struct Server::Slot {
   SteadyClock::time_point since;        // when this session began
   SteadyClock::time_point last_packet;  // when it last sent a valid packet
   std::uint64_t packets_seen = 0;
+  double held_for = 0;  // s this session has held the lockstep world while another client waited
+  double waited = 0;    // s since its last packet that the world was held by another client
   RobotStatus status;
   std::string name() const {
     return "robot " + std::to_string(index) +
@@ -567,6 +569,8 @@ Server::Server(ServedWorld& world, ServerOptions options)
     throw std::invalid_argument("--handshake-timeout must be a positive number of seconds");
   if (!(opt_.idle_timeout > 0) || !std::isfinite(opt_.idle_timeout))
     throw std::invalid_argument("--idle-timeout must be a positive number of seconds");
+  if (!(opt_.lockstep_hold > 0) || !std::isfinite(opt_.lockstep_hold))
+    throw std::invalid_argument("--lockstep-hold must be a positive number of seconds");
   if (opt_.max_queue < 1024)
     throw std::invalid_argument("the output queue must hold at least 1024 bytes (a few reports)");
   for (std::size_t i = 0; i < world_.robot_count(); ++i) {
@@ -604,6 +608,7 @@ void Server::new_session(Slot& s, bool serial) {
   s.pending_baud = -1;
   s.since = s.last_packet = opt_.clock();
   s.packets_seen = 0;
+  s.held_for = s.waited = 0;
 }
 
 void Server::attach_serial(std::size_t robot, std::unique_ptr<Transport> line) {
@@ -723,6 +728,7 @@ void Server::service(Slot& s) {
     if (s.serial && s.packets_seen == 0) s.since = opt_.clock();
     s.packets_seen = ss.packets();
     s.last_packet = opt_.clock();
+    s.waited = 0;
   }
   if (!ss.drop_reason().empty()) {
     drop(s, ss.drop_reason(), true, false);
@@ -753,7 +759,9 @@ void Server::expire(Slot& s, SteadyClock::time_point now) {
     std::snprintf(what, sizeof what, "no handshake (SYNC0-2, OPEN) within %g s",
                   opt_.handshake_timeout);
   } else {
-    if (secs(now - s.last_packet) < opt_.idle_timeout) return;
+    // A client waiting for a report the world, held by another client, has not produced is not
+    // silent: that time does not count.
+    if (secs(now - s.last_packet) - s.waited < opt_.idle_timeout) return;
     std::snprintf(what, sizeof what, "no valid packet for %g s", opt_.idle_timeout);
   }
   ++s.status.timed_out;
@@ -805,7 +813,36 @@ void Server::poll_io(std::chrono::milliseconds wait) {
     }
   }
   const auto now = opt_.clock();
+  account_holds(now);
   for (auto& s : slots_) expire(*s, now);
+}
+
+void Server::account_holds(SteadyClock::time_point now) {
+  const double dt =
+      last_account_ ? std::chrono::duration<double>(now - *last_account_).count() : 0.0;
+  last_account_ = now;
+  if (!opt_.lockstep) return;
+  auto holds = [](const Slot& s) { return s.session && s.session->holds_world(); };
+  auto waits = [](const Slot& s) {
+    return s.session && s.session->open() && !s.session->holds_world();
+  };
+  const bool held = std::any_of(slots_.begin(), slots_.end(), [&](auto& s) { return holds(*s); });
+  const bool waiting =
+      std::any_of(slots_.begin(), slots_.end(), [&](auto& s) { return waits(*s); });
+  for (auto& s : slots_) {
+    if (waits(*s) && held) s->waited += dt;
+    s->held_for = holds(*s) && waiting ? s->held_for + dt : 0.0;
+  }
+  for (auto& s : slots_) {
+    if (s->held_for < opt_.lockstep_hold) continue;
+    char what[160];
+    std::snprintf(what, sizeof what,
+                  "held the lockstep world for %.2f s without a STEP while another client "
+                  "waited (limit %g s): let go so the others run",
+                  s->held_for, opt_.lockstep_hold);
+    ++s->status.timed_out;
+    drop(*s, what, false, false);
+  }
 }
 
 bool Server::can_step() const {

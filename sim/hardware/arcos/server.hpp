@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -135,6 +136,11 @@ struct ServerOptions {
   // held, every robot waits, so lockstep is for one client (or clients that all send STEP);
   // clients that never send STEP are served as usual when no STEP client holds the world.
   bool lockstep = false;
+  // Wall-clock seconds a lockstep client may hold the world while another open client waits on
+  // it; past that it is dropped (its robot stopped, the reason logged) and the world runs on. A
+  // lone client holds as long as it likes. 0.3 s is three report periods: held that long, the
+  // waiting clients still get their next report inside `run --backend arcos`'s 0.5 s deadline.
+  double lockstep_hold = 0.3;
   // The wall clock for pacing and the link timeouts; default std::chrono::steady_clock.
   std::function<SteadyClock::time_point()> clock;
 };
@@ -168,7 +174,7 @@ class Server {
     std::uint64_t clients = 0;     // sessions accepted so far
     std::uint64_t refused = 0;     // second clients turned away
     std::uint64_t dropped = 0;     // connections dropped for bad input
-    std::uint64_t timed_out = 0;   // connections closed for silence (handshake or idle)
+    std::uint64_t timed_out = 0;   // closed for silence (handshake, idle) or a lockstep hold
     std::uint64_t overflowed = 0;  // connections dropped for not reading (queue full)
     std::size_t queued = 0;        // bytes now waiting to be sent
     std::size_t queue_peak = 0;    // most bytes ever waiting, over all sessions
@@ -183,6 +189,10 @@ class Server {
   void flush(Slot& s);
   void service(Slot& s);                              // reads and handles what a connection sent
   void expire(Slot& s, SteadyClock::time_point now);  // closes a connection past its deadline
+  // Lockstep: how long each client has held the world while others waited (dropping one held
+  // past opt_.lockstep_hold), and how long each waiting client's silence was the world's.
+  void account_holds(SteadyClock::time_point now);
+  std::optional<SteadyClock::time_point> last_account_;
   // Logs a connection's arrival or end, at most kConnectionLines per kConnectionWindow: a flood
   // of garbage connections (thousands a second) is counted, not written line by line.
   void log_connection(const std::string& line);
