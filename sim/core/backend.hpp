@@ -23,6 +23,7 @@
 // wall clock in simulation. advance(period) lets `period` pass in whole step_period()s.
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 #include "sim/core/types.hpp"
@@ -62,6 +63,14 @@ class Backend {
   virtual void stop() noexcept = 0;
   // Why stop() could not reach the robot (its link was gone); empty when it did or needs none.
   virtual std::string stop_error() const { return {}; }
+  // How far the loop fell behind a robot that does not wait for it: the reports it never acted
+  // on (newer ones had arrived when it came back), and the longest stretch of them skipped in
+  // one period, in s of the robot's time. Zero for a simulation, whose time waits for the loop.
+  struct Lag {
+    std::size_t stale_reports = 0;
+    double most_behind = 0;
+  };
+  virtual Lag lag() const { return {}; }
   // nullptr unless the backend knows the truth (simulation); lives as long as the backend.
   virtual const GroundTruth* ground_truth() const { return nullptr; }
 };

@@ -168,7 +168,9 @@ std::string metrics_to_json(const Metrics& m) {
        ", \"longest_clamped_from\": " + num(m.longest_clamped_from) +
        ", \"peak_v_cmd\": " + num(m.peak_v_cmd) + ", \"peak_w_cmd\": " + num(m.peak_w_cmd) +
        ", \"fence_margin\": " + (m.fence_margin ? num(*m.fence_margin) : std::string("null")) +
-       ", \"deadline_misses\": " + std::to_string(m.deadline_misses) + ", \"stopped_by\": " +
+       ", \"deadline_misses\": " + std::to_string(m.deadline_misses) +
+       ", \"stale_reports\": " + std::to_string(m.stale_reports) +
+       ", \"most_behind\": " + num(m.most_behind) + ", \"stopped_by\": " +
        (m.stopped_by.empty() ? std::string("null") : json_quoted(m.stopped_by)) + "},\n";
   j += "  \"samples\": " + std::to_string(m.samples) + ",\n";
   j += "  \"t_f\": " + num(m.t_f) + ",\n";
@@ -178,7 +180,9 @@ std::string metrics_to_json(const Metrics& m) {
        "{\"v\": \"m^2/s^2\", \"w\": \"rad^2/s^2\", \"dv\": \"m^2/s^2\", \"dw\": \"rad^2/s^2\"}, "
        "\"collisions\": \"count\", \"t_f\": \"s\", \"safety\": {\"clamped_time\": \"s\", "
        "\"longest_clamped\": \"s\", \"longest_clamped_from\": \"s\", \"peak_v_cmd\": \"m/s\", "
-       "\"peak_w_cmd\": \"rad/s\", \"fence_margin\": \"m\", \"deadline_misses\": \"count\"}},\n";
+       "\"peak_w_cmd\": \"rad/s\", \"fence_margin\": \"m\", \"deadline_misses\": \"count\", "
+       "\"stale_reports\": "
+       "\"count\", \"most_behind\": \"s\"}},\n";
   j += std::string("  \"interrupted\": ") + (m.interrupted ? "true" : "false") + ",\n";
   j += "  \"error\": " + (m.error.empty() ? std::string("null") : json_quoted(m.error)) + "\n";
   return j + "}\n";

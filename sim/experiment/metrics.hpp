@@ -68,6 +68,8 @@ struct Metrics {
   double peak_v_cmd = 0, peak_w_cmd = 0;  // max |v|, |w| sent, m/s, rad/s
   std::optional<double> fence_margin;     // m, the smallest distance to the fence (< 0: left it)
   std::size_t deadline_misses = 0;        // computes over their budget (wall time)
+  std::size_t stale_reports = 0;          // motor reports skipped: the loop fell behind the robot
+  double most_behind = 0;                 // s of robot time, the most skipped in one period
   std::string stopped_by;                 // "fence", "deadline" or empty
   std::string error;                      // why the run failed, empty if it did not
 };

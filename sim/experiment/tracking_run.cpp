@@ -109,8 +109,20 @@ std::optional<LogRow> TrackingRun::step() {
   if (done()) return std::nullopt;
   try {
     const double T = config_.T;
-    const double t = n_ * T;
     const RobotReport report = backend_.read();
+    // A robot that does not wait for the loop (arcos) may be whole periods ahead of it after a
+    // slow compute: the backend's report is the newest, and the reference is taken at its time,
+    // not at where the loop would have been. (Never in simulation: its time is the loop's.)
+    if (report.t >= (static_cast<double>(n_) + 1) * T - 1e-9) {
+      const auto now = static_cast<std::size_t>(std::llround(report.t / T));
+      if (now >= periods_) {  // the robot's time passed the run's end while the loop was away
+        backend_.stop();
+        status_ = RunStatus::complete;
+        return std::nullopt;
+      }
+      n_ = now;
+    }
+    const double t = n_ * T;
     const GroundTruth* truth = backend_.ground_truth();
 
     std::optional<LogTruth> known;
@@ -243,6 +255,9 @@ Metrics TrackingRun::metrics() const {
   m.peak_v_cmd = peak_v_, m.peak_w_cmd = peak_w_;
   m.fence_margin = fence_margin_;
   m.deadline_misses = deadline_.misses();
+  const Backend::Lag lag = backend_.lag();
+  m.stale_reports = lag.stale_reports;
+  m.most_behind = lag.most_behind;
   if (status_ == RunStatus::fenced) m.stopped_by = "fence";
   if (status_ == RunStatus::overrun) m.stopped_by = "deadline";
   return m;

@@ -110,6 +110,11 @@ std::string GuardedBackend::stop_error() const {
   return inner_->stop_error();
 }
 
+Backend::Lag GuardedBackend::lag() const {
+  const std::lock_guard lock(mutex_);
+  return inner_->lag();
+}
+
 bool GuardedBackend::stop_within(std::chrono::milliseconds wait) noexcept {
   const std::unique_lock lock(mutex_, wait);
   if (!lock.owns_lock()) return false;

@@ -37,6 +37,7 @@ class GuardedBackend final : public Backend {
   void stop() noexcept override;
   std::string stop_error() const override;
   const GroundTruth* ground_truth() const override { return inner_->ground_truth(); }
+  Lag lag() const override;
   // stop() from any thread, waiting at most `wait` for a call under way (a backend call is
   // bounded by the link's own timeouts). False when the call did not end in time: not stopped.
   bool stop_within(std::chrono::milliseconds wait) noexcept;

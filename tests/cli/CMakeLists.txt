@@ -55,7 +55,8 @@ target_compile_definitions(cli_safety_test PRIVATE TRACKLAB_EXE="$<TARGET_FILE:t
 # Inputs that must not hang or crash the command: YAML that expands without end, controllers that
 # never return (an ARCOS server in the test process sees the stop arrive).
 tracklab_add_gtests(LIBS tracklab_hardware TESTS cli_reliability_test)
-add_dependencies(cli_reliability_test tracklab tracklab_controllers ctl_plugin_faulty)
+add_dependencies(cli_reliability_test tracklab tracklab_controllers ctl_plugin_faulty
+                 ctl_plugin_sleepy)
 target_compile_definitions(cli_reliability_test PRIVATE TRACKLAB_EXE="$<TARGET_FILE:tracklab>")
 
 # excite on the served RampRobot over the ARCOS wire: the caps, the soft start, the fence.

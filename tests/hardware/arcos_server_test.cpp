@@ -610,5 +610,96 @@ TEST(ArcosLockstep, ALockstepClientOnAnOrdinaryServerRunsAtItsPace) {
             1);
 }
 
+// Two lockstep clients on a hand-turned clock: robot 0's turns lockstep and opens, then only
+// PULSEs (it never asks for a report), holding the world; robot 1's is open and waits, silent.
+// The holder is let go once it has held the world for lockstep_hold while robot 1 waited, and
+// robot 1's silence while the world was held is not counted against its idle deadline.
+TEST(ArcosLockstep, AHoldIsBoundedAndTheWaitingClientKeepsItsRobot) {
+  for (const double hold : {0.3, 100.0}) {
+    SCOPED_TRACE(hold);
+    testing::RampWorld world(2);
+    Clock::time_point now{};
+    ServerOptions o;
+    o.clock = [&] { return now; };
+    o.log = [](const std::string&) {};
+    o.lockstep = true;
+    o.lockstep_hold = hold;
+    EXPECT_DOUBLE_EQ(ServerOptions{}.lockstep_hold, 0.3);
+    Server server(world, o);
+    const int p0 = server.listen_tcp(0, "127.0.0.1", 0), p1 = server.listen_tcp(1, "127.0.0.1", 0);
+    auto poll_until = [&](auto pred) {
+      for (int i = 0; i < 500 && !pred(); ++i) server.poll_io(2ms);
+      return pred();
+    };
+    auto holder = TcpTransport::connect("127.0.0.1", p0, 1000ms);
+    auto waiter = TcpTransport::connect("127.0.0.1", p1, 1000ms);
+    ASSERT_TRUE(
+        poll_until([&] { return server.status(0).connected && server.status(1).connected; }));
+    for (std::uint8_t sync = 0; sync < 3; ++sync) {
+      holder->write(command(sync));
+      waiter->write(command(sync));
+    }
+    holder->write(command(cmd::kStep, 0));
+    holder->write(command(cmd::kOpen));
+    waiter->write(command(cmd::kOpen));
+    ASSERT_TRUE(poll_until([&] {
+      return server.status(0).counters.commands >= 5 && server.status(1).counters.commands >= 4;
+    }));
+    EXPECT_FALSE(server.can_step());  // held by robot 0's client
+    // 9 s in 0.1 s steps, the holder PULSEing at each: past the waiter's 8 s idle deadline.
+    bool let_go_at_limit = false;
+    for (int k = 1; k <= 90 && server.status(0).connected; ++k) {
+      now += 100ms;
+      holder->write(command(cmd::kPulse));
+      const auto n = server.status(0).counters.commands;
+      poll_until(
+          [&] { return !server.status(0).connected || server.status(0).counters.commands > n; });
+      server.poll_io(0ms);
+      if (!server.status(0).connected)
+        let_go_at_limit = k * 0.1 >= hold - 1e-9 && k * 0.1 < hold + 0.1 + 1e-9;
+    }
+    EXPECT_TRUE(server.status(1).connected) << "the waiting client was dropped";
+    if (hold < 1) {
+      EXPECT_FALSE(server.status(0).connected) << "the hold was never let go";
+      EXPECT_TRUE(let_go_at_limit);
+      EXPECT_TRUE(server.can_step());  // the waiter's world runs again
+    } else {
+      EXPECT_TRUE(server.status(0).connected);
+    }
+  }
+}
+
+// A loop that comes back late (a slow controller) acts on the newest report, not the oldest one
+// waiting: away 0.55 s at the server's 1x pace and 0.1 s report cycle, about five reports have
+// come meanwhile; advance(0.1) takes them all, and the robot's clock in read() has moved on by
+// them. Before, it took one, and the loop acted on a report 0.4 s old.
+TEST(ArcosBackendLag, ALateLoopActsOnTheNewestReportAndCountsTheSkipped) {
+  testing::RampRobot robot;
+  ServerOptions o;
+  o.log = [](const std::string&) {};
+  Server server(robot, o);
+  const int port = server.listen_tcp(0, "127.0.0.1", 0);
+  std::atomic<bool> quit{false};
+  std::thread th([&] { server.run(quit); });
+  {
+    ArcosBackend b(quiet(port));
+    b.activate();
+    b.write({0.2, 0});
+    b.advance(0.1);
+    const double t1 = b.read().t;
+    EXPECT_EQ(b.lag().stale_reports, 0u);
+    std::this_thread::sleep_for(550ms);
+    b.write({0.2, 0});
+    b.advance(0.1);
+    // At least 4 of the 5 cycles (one may be late on a loaded machine).
+    EXPECT_GE(b.read().t - t1, 0.4 - 1e-9);
+    EXPECT_GE(b.stats().stale_reports, 3u);
+    EXPECT_EQ(b.lag().stale_reports, b.stats().stale_reports);
+    EXPECT_NEAR(b.lag().most_behind, static_cast<double>(b.stats().most_behind) * 0.1, 1e-12);
+  }
+  quit = true;
+  th.join();
+}
+
 }  // namespace
 }  // namespace tracklab::arcos

@@ -122,6 +122,19 @@ std::optional<Packet> ArcosBackend::receive(clock::time_point deadline) {
   }
 }
 
+std::optional<Packet> ArcosBackend::receive_waiting() {
+  if (auto p = rx_.next()) return p;
+  std::uint8_t buf[512];
+  try {
+    const std::size_t n = io_->read(buf, milliseconds(0));
+    rx_.feed(std::span(buf, n));
+  } catch (const TransportError& e) {
+    link_lost_ = e.what();
+    fail(std::string("lost the robot: ") + e.what());
+  }
+  return rx_.next();
+}
+
 void ArcosBackend::fail(const std::string& why) {
   stop();
   throw ArcosError(why);
@@ -380,6 +393,28 @@ void ArcosBackend::advance(double period) {
       }
     }
   }
+  // The loop was away longer than the period (a slow controller): the reports that came
+  // meanwhile are newer than the one above. The robot is acted on from the newest.
+  std::uint64_t skipped = 0;
+  while (auto p = receive_waiting()) {
+    if (p->id() != type::kSipStopped && p->id() != type::kSipMoving) {
+      ++stats_.other_packets;
+      continue;
+    }
+    if (auto m = decode_motor_report(*p)) {
+      take_report(*m);
+      ++skipped;
+    } else {
+      ++stats_.bad_reports;
+    }
+  }
+  stats_.stale_reports += skipped;
+  stats_.most_behind = std::max(stats_.most_behind, skipped);
+}
+
+Backend::Lag ArcosBackend::lag() const {
+  return {static_cast<std::size_t>(stats_.stale_reports),
+          static_cast<double>(stats_.most_behind) * sip_cycle_};
 }
 
 void ArcosBackend::stop() noexcept {

@@ -67,7 +67,10 @@ class ArcosBackend : public Backend {
   RobotReport read() override { return report_; }
   void write(const Twist2& command) override;  // clamped, then VEL and RVEL
   // Waits for the motor reports covering `period` (at least one); t advances by SIP cycles.
+  // Reports that arrived while the loop was away past those are taken too (the odometry needs
+  // each), so read() is the newest: a loop that fell behind acts on where the robot is now.
   void advance(double period) override;
+  Lag lag() const override;
   // VEL 0, RVEL 0, then CONFIG's SETV/SETRV/SETA/SETRA back (if activate() changed them),
   // ENABLE 0, CLOSE; idempotent.
   void stop() noexcept override;
@@ -83,6 +86,10 @@ class ArcosBackend : public Backend {
     std::uint64_t bad_reports = 0;    // SIP type, undecodable body
     Receiver::Stats rx;               // bad checksums, bad COUNTs, dropped bytes
     std::uint64_t sent = 0;           // packets sent (or printed in a dry run)
+    // Reports the loop never acted on: newer ones were already waiting when it came back (it
+    // fell behind the robot, a slow controller), and the most of them skipped in one period.
+    std::uint64_t stale_reports = 0;
+    std::uint64_t most_behind = 0;
   };
   Stats stats() const;
   const ConfigPacket& config() const { return config_; }
@@ -94,6 +101,7 @@ class ArcosBackend : public Backend {
   void handshake();
   void send(const std::vector<std::uint8_t>& frame);
   std::optional<Packet> receive(std::chrono::steady_clock::time_point deadline);
+  std::optional<Packet> receive_waiting();  // a packet already here, without waiting
   void take_report(const MotorReport& m);
   void require_active(const char* what) const;
   // The firmware caps as commands: activate()'s (the session's) or stop()'s (CONFIG's).
