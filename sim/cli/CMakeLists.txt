@@ -3,7 +3,7 @@
 set(TRACKLAB_COMMANDS identify run compare sweep tune reproduce controllers plot serve robot
                       excite calibrate replay)
 set(command_list "")
-set(cli_sources main.cpp options.cpp workers.cpp)
+set(cli_sources main.cpp exit_guard.cpp options.cpp workers.cpp)
 foreach(name ${TRACKLAB_COMMANDS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_${name}.cpp)
     string(APPEND command_list "TRACKLAB_COMMAND(${name})\n")

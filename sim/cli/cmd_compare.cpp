@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "sim/cli/commands.hpp"
+#include "sim/cli/exit_guard.hpp"
 #include "sim/cli/options.hpp"
 #include "sim/core/format.hpp"
 #include "sim/session/comparison.hpp"
@@ -41,8 +42,15 @@ int compare_command(const CompareArgs& a) {
   const Interrupts interrupts;
   OutputFolder out(a.out, kDefaultOut);  // through the report page, written last
   ProgressBar bar(a.controllers);
-  const Comparison c = run_comparison(base.trajectory.name, base, controllers, models, a.out,
-                                      a.recording, run_control(interrupts, bar), {}, own_params);
+  // Ctrl-C must end the comparison even inside a controller that never returns.
+  const Comparison c = [&] {
+    const Interrupts::Deadline deadline = interrupts.deadline([] {
+      std::fputs("tracklab: compare interrupted inside a controller: no tables were written\n",
+                 stderr);
+    });
+    return run_comparison(base.trajectory.name, base, controllers, models, a.out, a.recording,
+                          run_control(interrupts, bar, deadline), {}, own_params);
+  }();
   for (const std::string& w : c.warnings)
     std::fprintf(stderr, "tracklab: warning: %s\n", w.c_str());
   std::fputs(format_ise_table(c, a.truth).c_str(), stdout);
@@ -62,6 +70,10 @@ int compare_command(const CompareArgs& a) {
   out.keep();
   for (const auto& f : c.files) std::printf("  %s\n", f.c_str());
   int rc = 0;
+  for (const std::string& e : c.figure_errors) {
+    std::fprintf(stderr, "tracklab: error: %s\n", e.c_str());
+    rc = 1;
+  }
   for (const auto& col : c.columns) {
     if (col.outcome.status == RunStatus::failed) {
       std::fprintf(stderr, "tracklab: %s failed: %s\n", col.controller.c_str(),
@@ -89,6 +101,7 @@ void add_compare_command(CLI::App& app) {
   cmd->add_flag("--truth", a->truth, "Tabulate against ground truth instead of odometry");
   add_recording_options(*cmd, a->recording);
   cmd->callback([a] {
+    run_guarded();  // a controller's _exit() must not end compare with 0 and no tables
     const int rc = compare_command(*a);
     if (rc != 0) throw CLI::RuntimeError(rc);
   });

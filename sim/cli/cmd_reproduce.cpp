@@ -9,6 +9,7 @@
 
 #include "sim/batch/tune.hpp"
 #include "sim/cli/commands.hpp"
+#include "sim/cli/exit_guard.hpp"
 #include "sim/cli/options.hpp"
 #include "sim/core/atomic_file.hpp"
 #include "sim/core/data_path.hpp"
@@ -134,8 +135,17 @@ Tables run_tables(const ReproduceArgs& a, const fs::path& out,
     // The model plant has no body to draw; its table is plotted, not filmed.
     if (a.videos && s.backend == "sim") rec.video = (out / e.dir / "race.mp4").string();
     ProgressBar bar(e.dir);
-    t.results.push_back(run_comparison(label + e.title, s, e.controllers, models, out / e.dir, rec,
-                                       run_control(interrupts, bar), {}, own));
+    {
+      // Ctrl-C must end the table even inside a controller that never returns.
+      const Interrupts::Deadline deadline = interrupts.deadline([] {
+        std::fputs(
+            "tracklab: reproduce interrupted inside a controller: the report was not "
+            "written\n",
+            stderr);
+      });
+      t.results.push_back(run_comparison(label + e.title, s, e.controllers, models, out / e.dir,
+                                         rec, run_control(interrupts, bar, deadline), {}, own));
+    }
     t.papers.push_back(e.paper);
     const std::string table = format_ise_table(t.results.back(), false, e.paper);
     std::fputs(table.c_str(), stdout);
@@ -332,6 +342,12 @@ int reproduce_command(const ReproduceArgs& a) {
                        c.outcome.error.c_str());
           return 1;
         }
+  for (const Tables* t : {&base, &best})
+    for (const auto& r : t->results)
+      if (!r.figure_errors.empty()) {
+        std::fprintf(stderr, "tracklab: error: %s\n", r.figure_errors.front().c_str());
+        return 1;
+      }
   return interrupts.requested() ? 130 : 0;
 }
 
@@ -361,6 +377,7 @@ void add_reproduce_command(CLI::App& app) {
   cmd->callback([a] {
     if (!a->recording.video.empty())
       throw std::runtime_error("reproduce: use --videos (one video per table), not --video");
+    run_guarded();  // a controller's _exit() must not end reproduce with 0 and no tables
     const int rc = reproduce_command(*a);
     if (rc != 0) throw CLI::RuntimeError(rc);
   });

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "sim/cli/commands.hpp"
+#include "sim/cli/exit_guard.hpp"
 #include "sim/cli/options.hpp"
 #include "sim/hardware/arcos/server.hpp"
 #include "sim/serve/served_world.hpp"
@@ -156,24 +157,7 @@ void last_words(GuardedBackend* robot, const std::string& out) {
                stopped.c_str(), out.c_str(), static_cast<int>(::getpid()));
 }
 
-// Set while the run loop runs: a controller that calls exit() then (atexit handlers run) must not
-// end `run` with exit code 0 and no outputs. (_exit() runs no handler; a sweep's worker processes
-// catch that one.)
-std::atomic<bool> g_running{false};
-
-extern "C" void refuse_exit_mid_run() {
-  if (!g_running.load()) return;
-  std::fputs(
-      "tracklab: error: the process was ended by exit() during the run (from the "
-      "controller?); its outputs were not written\n",
-      stderr);
-  std::fflush(stdout);
-  ::_exit(1);
-}
-
 int run_command(const RunArgs& args) {
-  static const bool registered = std::atexit(refuse_exit_mid_run) == 0;
-  (void)registered;
   Interrupts interrupts;  // before a real robot is connected and enabled
   RunArgs a = args;
   a.scenario = with_limit_flags(args);
@@ -239,10 +223,6 @@ int run_command(const RunArgs& args) {
     const Interrupts::Deadline deadline = interrupts.deadline([&] { last_words(guarded, a.out); });
     RunControl control = run_control(interrupts, bar);
     control.honoured = [&] { deadline.disarm(); };
-    g_running = true;
-    struct Done {
-      ~Done() { g_running = false; }
-    } done;
     try {
       return execute_runs({&run}, {a.out}, recording.get(), control).front();
     } catch (const OutputError& e) {
@@ -294,6 +274,9 @@ int run_command(const RunArgs& args) {
   }
   if (outcome.status == RunStatus::failed)
     throw std::runtime_error(outcome.error + " (" + stopped + "; the log up to this point is in " +
+                             a.out + ")");
+  if (const auto errors = recording->figure_errors(); !errors.empty())
+    throw std::runtime_error(errors.front() + " (the run completed; its log and metrics are in " +
                              a.out + ")");
   return 0;
 }
@@ -348,6 +331,7 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("--yes", a->yes, "arcos: with --rehearse, go ahead without asking");
   add_recording_options(*cmd, a->recording);
   cmd->callback([a] {
+    run_guarded();  // a controller's exit() or _exit() must not end run with 0 and no outputs
     const int rc = run_command(*a);
     if (rc != 0) throw CLI::RuntimeError(rc);
   });

@@ -7,10 +7,13 @@
 #include <CLI/CLI.hpp>
 
 #include "sim/cli/commands.hpp"
+#include "sim/cli/exit_guard.hpp"
 #include "sim/cli/options.hpp"
 #include "sim/session/version.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_main(int argc, char** argv) {
   CLI::App app{"tracklab - trajectory-tracking controllers on a simulated or real Pioneer 3-DX"};
   app.require_subcommand(1);
   app.formatter(tracklab::cli::help_formatter());  // before the commands: they copy it
@@ -51,4 +54,12 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int rc = run_main(argc, argv);
+  tracklab::cli::guarded_exit_code(rc);  // run, compare, reproduce: the command has finished
+  return rc;
 }

@@ -17,6 +17,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "sim/cli/exit_guard.hpp"
 #include "sim/core/edit_distance.hpp"
 #include "sim/session/params_file.hpp"
 
@@ -349,6 +350,7 @@ Interrupts::Interrupts() {
           if (last_words_) last_words_();
           std::fflush(stdout);
           std::fflush(stderr);
+          guarded_exit_code(130);  // an end of the command's own choosing
           ::_exit(130);
         }
       }
@@ -496,6 +498,11 @@ OutputFolder::~OutputFolder() {
 
 session::RunControl run_control(const Interrupts& interrupts, ProgressBar& bar) {
   return {interrupts.token(), bar.callback(), {}};
+}
+
+session::RunControl run_control(const Interrupts& interrupts, ProgressBar& bar,
+                                const Interrupts::Deadline& deadline) {
+  return {interrupts.token(), bar.callback(), [&deadline] { deadline.disarm(); }};
 }
 
 }  // namespace tracklab::cli

@@ -175,6 +175,10 @@ class ProgressBar {
 
 // RunControl from Ctrl-C and a progress bar.
 session::RunControl run_control(const Interrupts& interrupts, ProgressBar& bar);
+// The same, for work under `deadline`: it is disarmed once the runs have honoured the stop, so
+// only a controller that never returns is cut short, never the writing of the outputs.
+session::RunControl run_control(const Interrupts& interrupts, ProgressBar& bar,
+                                const Interrupts::Deadline& deadline);
 
 // A command's --out folder, locked from before anything is connected or run until the command's
 // last file (the report page included) is written. Destroyed without keep(): the lock goes, and

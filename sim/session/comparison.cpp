@@ -128,6 +128,7 @@ Comparison run_comparison(const std::string& title, const Scenario& base,
     c.columns.push_back({prepared[i].scenario.controller.name, std::move(outcomes[i]), dirs[i]});
   write_tables(c, out_dir);
   c.files = recording.files();
+  c.figure_errors = recording.figure_errors();
   return c;
 }
 

@@ -34,9 +34,10 @@ struct ComparisonColumn {
 struct Comparison {
   std::string title;
   std::vector<ComparisonColumn> columns;
-  std::vector<std::string> files;     // the video and the figures written for it
-  std::vector<std::string> warnings;  // run_warnings() of its runs, each once
-  bool complete() const;              // every run ran to its end
+  std::vector<std::string> files;          // the video and the figures written for it
+  std::vector<std::string> warnings;       // run_warnings() of its runs, each once
+  std::vector<std::string> figure_errors;  // figures that could not be written, each named
+  bool complete() const;                   // every run ran to its end
 };
 
 // Runs `base` with controller.name set to each of `controllers` into out_dir/<controller>/,

@@ -118,6 +118,7 @@ struct Recording::Impl {
   render::Scene scene;
   std::int64_t origin = 0;  // physics step at the run's t = 0 (a backend may settle before it)
   std::vector<std::string> files;
+  std::vector<std::string> figure_errors;  // figures drawn but not written
   bool finished = false;
 
   void update_robot(std::size_t i) {
@@ -332,6 +333,7 @@ void Recording::plot(const std::vector<fs::path>& run_dirs, const fs::path& comp
       write_file_atomically(dir / kFigureManifest, manifest);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "tracklab: figures in %s not drawn: %s\n", dir.c_str(), e.what());
+      impl_->figure_errors.push_back(e.what());
     }
   };
   std::vector<render::RunLog> logs;
@@ -368,6 +370,10 @@ void remove_figures(const fs::path& dir) {
 
 std::vector<std::string> Recording::files() const {
   return impl_->files;
+}
+
+std::vector<std::string> Recording::figure_errors() const {
+  return impl_->figure_errors;
 }
 
 }  // namespace tracklab::session

@@ -45,6 +45,9 @@ class Recording {
   void plot(const std::vector<std::filesystem::path>& run_dirs,
             const std::filesystem::path& compare_dir);
   std::vector<std::string> files() const;  // what was written, for the user
+  // Figures plot() drew but could not write (a full disk), each naming its file: the run itself
+  // went as it went, but the command must not end as if every output were there.
+  std::vector<std::string> figure_errors() const;
 
  private:
   struct Impl;

@@ -21,6 +21,7 @@
 
 #include "sim/core/yaml_keys.hpp"
 #include "sim/hardware/arcos/server.hpp"
+#include "tests/hardware/arcos_raw_client.hpp"
 #include "tests/hardware/arcos_test_robot.hpp"
 #include "tests/support/cli.hpp"
 #include "tests/support/process.hpp"
@@ -126,6 +127,24 @@ TEST_P(StuckController, SignalEndsTheSimulatedRun) {
   EXPECT_NE(run.output().find("run interrupted inside the controller"), std::string::npos)
       << run.output();
   EXPECT_FALSE(fs::exists(out / "metrics.json")) << "no metrics claimed for a cut-short run";
+}
+
+// compare and reproduce run controllers as run does: Ctrl-C inside one that never returns ends
+// the command in about the 0.5 s grace, with the interrupt's code.
+TEST(CliReliability, StuckControllerInACompareEndsOnSigint) {
+  const TempDir tmp("tracklab_reliab_stuck");
+  Process compare({TRACKLAB_EXE, "compare", "--controllers", kFaulty, "--set", "backend=model",
+                   "--set", "controller.mode=block", "--set", "controller.x=0.2", "--duration",
+                   "100", "--no-plots", "--out", (tmp / "c").string()});
+  ASSERT_FALSE(compare.wait_for(std::regex("faulty: stuck in compute"), 60s).empty())
+      << compare.output();
+  const auto sent = Clock::now();
+  EXPECT_EQ(compare.signal_and_wait(SIGINT, 10s), 130) << compare.output();
+  const double took = std::chrono::duration<double>(Clock::now() - sent).count();
+  std::printf("signal to exit: %.3f s\n", took);
+  EXPECT_LT(took, 5.0);
+  EXPECT_NE(compare.output().find("compare interrupted inside a controller"), std::string::npos)
+      << compare.output();
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, StuckController,
@@ -398,6 +417,32 @@ TEST(CliReliability, DiskFullDuringAVideoLeavesNoVideo) {
   EXPECT_EQ(r->output.find(".tmp\n"), std::string::npos) << r->output;
 }
 
+// Figures that do not fit on the disk (PLplot reports no failed write: it leaves a 0-byte or cut
+// PNG) are an error naming the figure, with no figure left under its name and no temporary:
+// the run's figures after its log, and a sweep's heat map.
+TEST(CliReliability, DiskFullWhileWritingFiguresIsAnError) {
+  const TempDir tmp("tracklab_reliab_disk");
+  const auto r = on_small_disk(
+      tmp / "disk", "48k",
+      std::string(TRACKLAB_EXE) +
+          " run --backend model --controller pi --trajectory circle --duration 2 --out DISK/run"
+          " 2>&1; echo rc=$?; ls -a DISK/run; " +
+          TRACKLAB_EXE + " sweep --config " + tracklab::test::world("paper-square.yaml") +
+          " --controllers pi --grid controller.k_x=0.5,0.6 --grid controller.k_y=0.5,0.6"
+          " --set duration=0.5 --jobs 1 --out DISK/sweep 2>&1; echo rc=$?;"
+          " ls -a DISK/sweep");
+  if (!r) GTEST_SKIP() << "no user namespace with a tmpfs here";
+  EXPECT_EQ(r->output.find("rc=0"), std::string::npos) << r->output;
+  EXPECT_NE(r->output.find("xy.png: the figure could not be written whole"), std::string::npos)
+      << r->output;
+  EXPECT_NE(r->output.find("heatmap-pi.png: the figure could not be written whole"),
+            std::string::npos)
+      << r->output;
+  EXPECT_EQ(r->output.find("\nxy.png\n"), std::string::npos) << r->output;
+  EXPECT_EQ(r->output.find("\nheatmap-pi.png\n"), std::string::npos) << r->output;
+  EXPECT_EQ(r->output.find(".tmp\n"), std::string::npos) << r->output;
+}
+
 // Outputs go only where they were asked for, and only tracklab's own files are deleted.
 class ForeignOutputs : public ::testing::Test {
  protected:
@@ -537,17 +582,124 @@ TEST(CliReliability, AFloodOfConnectionsIsLoggedThrottled) {
   EXPECT_LE(notices, 2u);
 }
 
-// A controller that calls exit(0) mid-run: `run` exited 0 with no outputs.
-TEST(CliReliability, ARunEndedByExitFromTheControllerIsAnError) {
+// A controller that calls exit(0) or _exit(0) mid-run: `run` and `compare` exited 0 with no
+// outputs. The command's process waits for its child, which never said it had finished.
+class ExitFromTheController : public ::testing::TestWithParam<std::pair<const char*, const char*>> {
+};
+
+TEST_P(ExitFromTheController, IsAnError) {
+  const auto [command, mode] = GetParam();
   const TempDir tmp("tracklab_reliab_exit");
-  const Result r = tracklab::test::tracklab("run --backend model --controller " + kFaulty +
-                                                " --set controller.mode=exit --duration 2 "
-                                                "--no-plots --out " +
-                                                (tmp / "o").string(),
-                                            "timeout -s KILL 60 ");
+  const std::string controller =
+      std::string(command) == "run" ? " --controller " : " --controllers ";
+  const Result r =
+      tracklab::test::tracklab(std::string(command) + controller + kFaulty +
+                                   " --set backend=model --set controller.mode=" + mode +
+                                   " --duration 2 --no-plots --out " + (tmp / "o").string(),
+                               "timeout -s KILL 60 ");
   EXPECT_EQ(r.rc, 1) << r.output;
-  EXPECT_NE(r.output.find("ended by exit() during the run"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("the command's process ended (exit code 0) before the command had "
+                          "finished (a controller calling exit() or _exit()?)"),
+            std::string::npos)
+      << r.output;
   EXPECT_FALSE(fs::exists(tmp / "o" / "metrics.json"));
+  EXPECT_FALSE(fs::exists(tmp / "o" / "ise.csv"));
+}
+
+INSTANTIATE_TEST_SUITE_P(Commands, ExitFromTheController,
+                         ::testing::Values(std::pair{"run", "exit"}, std::pair{"run", "exit0"},
+                                           std::pair{"compare", "exit0"}),
+                         [](const auto& info) {
+                           return std::string(info.param.first) + "_" + info.param.second;
+                         });
+
+// serve --lockstep --robots 2: a client on robot 0 turns lockstep (STEP 0), opens, then only
+// PULSEs, holding the world. It is let go after --lockstep-hold (0.3 s), so `run --backend arcos`
+// on robot 1, whose report deadline is 0.5 s, completes. Before, the hold lasted until the
+// holder left, and the run failed with "no motor report for 500 ms".
+TEST(CliReliability, ALockstepClientThatNeverStepsIsLetGoAndTheOtherRobotRuns) {
+  namespace arcos = tracklab::arcos;
+  const TempDir tmp("tracklab_reliab_hold");
+  Process serve({TRACKLAB_EXE, "serve", "--listen", "127.0.0.1:0", "--robots", "2", "--lockstep",
+                 "--physics", "firmware"});
+  std::vector<int> ports;
+  for (int i = 0; i < 2; ++i) {
+    const auto m = serve.wait_for(std::regex("listening on 127\\.0\\.0\\.1:(\\d+)"), 60s);
+    ASSERT_FALSE(m.empty()) << serve.output();
+    ports.push_back(std::stoi(m[1]));
+  }
+  Process run({TRACKLAB_EXE, "run", "--backend", "arcos", "--connect",
+               "127.0.0.1:" + std::to_string(ports[1]), "--controller", "pi", "--trajectory",
+               "line", "--duration", "3", "--no-plots", "--out", (tmp / "run").string()});
+  ASSERT_FALSE(serve.wait_for(std::regex("robot 1 .*connected"), 60s).empty()) << serve.output();
+  std::this_thread::sleep_for(500ms);  // the run is under way
+  arcos::testing::RawClient hog(ports[0]);
+  for (std::uint8_t sync = 0; sync < 3; ++sync) {
+    hog.send(arcos::command(sync));
+    ASSERT_TRUE(hog.next(2000ms));
+  }
+  hog.send(arcos::command(arcos::cmd::kStep, 0));
+  hog.send(arcos::command(arcos::cmd::kOpen));
+  bool closed = false;
+  for (int k = 0; k < 50 && !closed; ++k) {
+    try {
+      hog.send(arcos::command(arcos::cmd::kPulse));
+      std::uint8_t buf[512];
+      hog.t->read(buf, 100ms);
+    } catch (const arcos::TransportError&) {
+      closed = true;
+    }
+  }
+  EXPECT_TRUE(closed) << "the holder was never let go";
+  EXPECT_FALSE(
+      serve.wait_for(std::regex("robot 0 .*held the lockstep world for 0\\.[34]\\d s"), 5s).empty())
+      << serve.output();
+  EXPECT_EQ(run.wait_exit(60s), 0) << run.output();
+}
+
+const std::string kSleepy =
+    std::string(TRACKLAB_BINARY_DIR) + "/tests/controllers/plugins/libtracklab_sleepy.so";
+
+// A controller taking 0.5 s per compute over ARCOS against `tracklab serve` at 1x: each period
+// acts on the newest report, so the log's rows are the robot's time (about 0.5 s apart once the
+// sleeping starts), not a report 0.4 s old at every 0.1 s row; metrics.json counts the reports
+// skipped. With the deadline stop (the default), the third late compute stops the robot.
+TEST(CliReliability, ASlowControllerOverArcosActsOnTheNewestReport) {
+  const TempDir tmp("tracklab_reliab_stale");
+  Process serve({TRACKLAB_EXE, "serve", "--listen", "127.0.0.1:0", "--physics", "firmware"});
+  const auto m = serve.wait_for(std::regex("listening on 127\\.0\\.0\\.1:(\\d+)"), 60s);
+  ASSERT_FALSE(m.empty()) << serve.output();
+  const std::string run = "run --backend arcos --connect 127.0.0.1:" + std::string(m[1]) +
+                          " --controller " + kSleepy +
+                          " --set controller.sleep=0.5 --set controller.after=3 --trajectory line "
+                          "--duration 3 --no-plots --out ";
+  const Result slow = tracklab::test::tracklab(run + (tmp / "slow").string() + " --deadline 5",
+                                               "timeout -s KILL 60 ");
+  ASSERT_EQ(slow.rc, 0) << slow.output;
+  ASSERT_FALSE(serve.wait_for(std::regex("robot 0 .*client sent CLOSE"), 10s).empty())
+      << serve.output();
+  const std::vector<std::string> log = rows(tmp / "slow" / "log.csv");
+  ASSERT_GT(log.size(), 5u);
+  // Rows 0-3 on time (0.1 s apart); from there each row is a 0.5 s compute later. Acting on
+  // the oldest report, they were 0.1 s apart throughout and 31 rows long.
+  std::vector<double> t;
+  for (std::size_t i = 1; i < log.size(); ++i) t.push_back(std::stod(log[i]));
+  EXPECT_LT(t.size(), 12u) << "rows 0.1 s apart: acted on old reports";
+  for (std::size_t i = 5; i < t.size(); ++i) EXPECT_GE(t[i] - t[i - 1], 0.4 - 1e-9) << i;
+  const std::string metrics = tracklab::test::slurp(tmp / "slow" / "metrics.json");
+  std::smatch stale;
+  ASSERT_TRUE(std::regex_search(metrics, stale, std::regex("\"stale_reports\": (\\d+)")))
+      << metrics;
+  EXPECT_GE(std::stoi(stale[1]), 10) << metrics;  // about 4 a period over 5 late periods
+
+  const Result stopped =
+      tracklab::test::tracklab(run + (tmp / "stop").string(), "timeout -s KILL 60 ");
+  EXPECT_EQ(stopped.rc, 4) << stopped.output;
+  EXPECT_NE(
+      tracklab::test::slurp(tmp / "stop" / "metrics.json").find("\"stopped_by\": \"deadline\""),
+      std::string::npos);
+  EXPECT_FALSE(serve.wait_for(std::regex("robot 0 .*client sent CLOSE"), 10s).empty())
+      << serve.output();
 }
 
 }  // namespace
