@@ -52,6 +52,7 @@ if(TRACKLAB_BUILD_TESTS)
     PYTHONPATH=${CMAKE_BINARY_DIR}/python
     TRACKLAB_EXE=$<TARGET_FILE:tracklab>
     TRACKLAB_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+    TRACKLAB_FAULTY_PLUGIN=$<TARGET_FILE:ctl_plugin_faulty>
     MPLBACKEND=Agg
     PYTHONDONTWRITEBYTECODE=1)
   foreach(t run controller errors interrupt compare identify serve sweep install)

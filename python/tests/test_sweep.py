@@ -1,6 +1,7 @@
 # tracklab.sweep: the same rows whatever runs the points: threads here, a process pool, or a
 # local Dask cluster of two worker processes (each point pickled as spec + index).
 import concurrent.futures
+import os
 
 import pytest
 
@@ -40,6 +41,22 @@ def test_a_dataframe_when_pandas_is_there(square):
 def test_a_process_pool_gives_the_same_rows(square, threaded):
     with concurrent.futures.ProcessPoolExecutor(2) as pool:
         assert comparable(rows_of(square, executor=pool)) == comparable(threaded)
+
+
+def test_a_crashing_run_in_a_process_pool_is_a_failed_row(square):
+    # Each point runs in a child of the pool's worker: a segfault or an _exit(0) in the plugin
+    # ends that child, not the worker, so the pool is not broken and every row comes back.
+    faulty = os.environ.get("TRACKLAB_FAULTY_PLUGIN")
+    if not faulty:
+        pytest.skip("TRACKLAB_FAULTY_PLUGIN not set (run through ctest)")
+    with concurrent.futures.ProcessPoolExecutor(2) as pool:
+        rows = tracklab.sweep(tracklab.Scenario.load(square).set(duration=1),
+                              controllers=[faulty], set=["controller.x=0.2"],
+                              grid={"controller.mode": ["ok", "segv", "exit0"]},
+                              executor=pool, frame=False)
+    assert [r["status"] for r in rows] == ["complete", "failed", "failed"]
+    assert "the run's process was killed by signal 11 (SIGSEGV" in rows[1]["error"]
+    assert "the run's process exited with code 0 before reporting its result" in rows[2]["error"]
 
 
 def test_a_dask_cluster_gives_the_same_rows(square, threaded):

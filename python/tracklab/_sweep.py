@@ -4,6 +4,8 @@ concurrent.futures.Executor (a process pool, a Dask distributed client)."""
 import concurrent.futures as _futures
 import json as _json
 import os as _os
+import pickle as _pickle
+import signal as _signal
 import tempfile as _tempfile
 
 from . import _core
@@ -55,10 +57,62 @@ def _spec_yaml(scenario, controllers, grid, random, samples, seed, set, keep):
     return _json.dumps(spec)
 
 
+def _signal_text(sig):
+    try:
+        name = _signal.Signals(sig).name
+    except ValueError:
+        return f"signal {sig}"
+    return f"signal {sig} ({name}: {_signal.strsignal(sig)})"
+
+
 def run_point_task(spec_yaml, index, models, runs_dir, keep, diverged):
     """One sweep point in a worker (process or machine): everything it needs comes as plain,
-    picklable values; the point is rebuilt from the spec."""
-    return _core.sweep_run_point(spec_yaml, index, models, runs_dir, keep, diverged)
+    picklable values; the point is rebuilt from the spec.
+
+    The point runs in a child process of the worker (fork, where there is one): a plugin that
+    crashes, exits or aborts ends that child, and the point is a failed row naming the signal or
+    exit code, instead of the worker dying and the executor (a ProcessPoolExecutor's
+    BrokenProcessPool) losing every row."""
+    if not hasattr(_os, "fork"):
+        return _core.sweep_run_point(spec_yaml, index, models, runs_dir, keep, diverged)
+    read_end, write_end = _os.pipe()
+    pid = _os.fork()
+    if pid == 0:  # the child: run the point, send its row, and end without cleanup
+        code = 0
+        try:
+            _os.close(read_end)
+            import faulthandler  # a crash here is the row's to report, not a traceback's
+            faulthandler.disable()
+            row = _core.sweep_run_point(spec_yaml, index, models, runs_dir, keep, diverged)
+            data = _pickle.dumps(row)
+            with _os.fdopen(write_end, "wb") as out:
+                out.write(data)
+        except BaseException as e:  # a bad point's ValueError: it reaches the caller as such
+            code = 3
+            try:
+                _os.write(write_end, _pickle.dumps(("raise", e)))
+            except BaseException:
+                pass
+        finally:
+            _os._exit(code)
+    _os.close(write_end)
+    with _os.fdopen(read_end, "rb") as inp:
+        data = inp.read()
+    _, status = _os.waitpid(pid, 0)
+    if data:
+        row = _pickle.loads(data)
+        if isinstance(row, tuple) and row[0] == "raise":
+            raise row[1]
+        return row
+    if _os.WIFSIGNALED(status):
+        sig = _os.WTERMSIG(status)
+        error = "the run's process was killed by " + _signal_text(sig)
+        if sig == _signal.SIGKILL:
+            error += " (out of memory, or killed from outside)"
+    else:
+        error = (f"the run's process exited with code {_os.waitstatus_to_exitcode(status)} "
+                 "before reporting its result")
+    return {"status": "failed", "error": error, "metrics": {}}
 
 
 def map_points(executor, spec_yaml, indices, models, runs_dir, keep, diverged):
