@@ -57,6 +57,13 @@ int exit_code(pid_t pid) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
 }
 
+// The process doing `run`'s work: the child the started process waits for (sim/cli/exit_guard).
+pid_t worker_of(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/children");
+  pid_t child = 0;
+  return in >> child ? child : pid;
+}
+
 class CliOutputs : public CliTest {};
 
 }  // namespace
@@ -68,6 +75,7 @@ TEST_F(CliOutputs, SecondRunIntoABusyFolderIsRefusedAndTheFirstKeepsItsLog) {
   const pid_t first = spawn({"run", "--controller", "lacr", "--trajectory", "square", "--duration",
                              "100000", "--no-plots", "--out", out.string()});
   ASSERT_TRUE(wait_until([&] { return logging(out); }));
+  const pid_t worker = worker_of(first);  // the lock's holder
   const Result second =
       tl("run --controller pi --trajectory circle --duration 5 --no-plots "
          "--out " +
@@ -76,7 +84,7 @@ TEST_F(CliOutputs, SecondRunIntoABusyFolderIsRefusedAndTheFirstKeepsItsLog) {
   EXPECT_EQ(exit_code(first), 130);
   EXPECT_EQ(second.rc, 1) << second.output;
   EXPECT_NE(second.output.find(out.string() + ": in use by another tracklab process (pid " +
-                               std::to_string(first) + ")"),
+                               std::to_string(worker) + ")"),
             std::string::npos)
       << second.output;
   // The folder holds the first run's outputs only: lacr on the square, not pi on the circle.
@@ -139,13 +147,14 @@ TEST_F(CliOutputs, SighupEndsACompareLikeCtrlC) {
   EXPECT_TRUE(fs::exists(out / "ise.csv"));
 }
 
-// A SIGKILL'd run: the kernel drops its lock, so the next run may use the folder; `plot` says
-// the log is under its temporary name instead of "cannot open".
+// A SIGKILL'd run (the process doing its work): the kernel drops its lock, so the next run may
+// use the folder; `plot` says the log is under its temporary name instead of "cannot open". The
+// started process ends by the same signal.
 TEST_F(CliOutputs, KilledRunLeavesNoStaleLockAndPlotNamesItsTemporaryLog) {
   const fs::path out = dir_ / "K";
   const pid_t pid = spawn({"run", "--duration", "100000", "--no-plots", "--out", out.string()});
   ASSERT_TRUE(wait_until([&] { return logging(out); }));
-  kill(pid, SIGKILL);
+  kill(worker_of(pid), SIGKILL);
   EXPECT_EQ(exit_code(pid), -SIGKILL);
   const fs::path temp = temp_log(out);
   ASSERT_FALSE(temp.empty());
