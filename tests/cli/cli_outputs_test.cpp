@@ -166,6 +166,20 @@ TEST_F(CliOutputs, KilledRunLeavesNoStaleLockAndPlotNamesItsTemporaryLog) {
   EXPECT_EQ(again.rc, 0) << again.output;
 }
 
+// The started process killed with -9 (a test's timeout, an impatient user): the process doing
+// the work is told with SIGTERM and ends the run as SIGTERM does, the log and metrics kept,
+// instead of running on unwatched.
+TEST_F(CliOutputs, KillingTheStartedProcessEndsTheRunAsSigtermDoes) {
+  const fs::path out = dir_ / "P";
+  const pid_t pid = spawn({"run", "--duration", "100000", "--no-plots", "--out", out.string()});
+  ASSERT_TRUE(wait_until([&] { return logging(out); }));
+  ASSERT_NE(worker_of(pid), pid);
+  kill(pid, SIGKILL);
+  EXPECT_EQ(exit_code(pid), -SIGKILL);
+  ASSERT_TRUE(wait_until([&] { return fs::exists(out / "metrics.json"); }, 10s));
+  EXPECT_NE(slurp(out / "metrics.json").find("\"interrupted\": true"), std::string::npos);
+}
+
 // Over a dead link the stop cannot reach the robot: the run must not say it was stopped.
 TEST_F(CliOutputs, DeadArcosLinkSaysTheStopCouldNotBeSent) {
   int fds[2];
