@@ -22,7 +22,7 @@
 #include "sim/core/yaml_keys.hpp"
 #include "sim/hardware/arcos/server.hpp"
 #include "tests/hardware/arcos_raw_client.hpp"
-#include "tests/hardware/arcos_test_robot.hpp"
+#include "tests/hardware/served_ramp.hpp"
 #include "tests/support/cli.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/temp_dir.hpp"
@@ -154,33 +154,7 @@ INSTANTIATE_TEST_SUITE_P(Modes, StuckController,
                                   (info.param.second == SIGINT ? "_SIGINT" : "_SIGTERM");
                          });
 
-// The server paced at 1x on its own thread, logging into a list (as in cli_safety_test).
-struct ServedRamp {
-  tracklab::arcos::testing::RampRobot robot;
-  std::mutex m;
-  std::vector<std::string> log;
-  tracklab::arcos::Server server{robot, [this] {
-                                   tracklab::arcos::ServerOptions o;
-                                   o.log = [this](const std::string& s) {
-                                     std::lock_guard l(m);
-                                     log.push_back(s);
-                                   };
-                                   return o;
-                                 }()};
-  int port = server.listen_tcp(0, "127.0.0.1", 0);
-  std::atomic<bool> quit{false};
-  std::thread th{[this] { server.run(quit); }};
-  ~ServedRamp() {
-    quit = true;
-    th.join();
-  }
-  bool logged(const std::string& s) {
-    std::lock_guard l(m);
-    for (const auto& line : log)
-      if (line.find(s) != std::string::npos) return true;
-    return false;
-  }
-};
+using tracklab::arcos::testing::ServedRamp;
 
 // Over ARCOS the robot outlives the process: the watcher thread sends the stop (VEL 0, ENABLE 0,
 // CLOSE) while the run loop's thread is still inside compute(), well before the firmware's own

@@ -22,7 +22,7 @@
 
 #include "sim/hardware/arcos/server.hpp"
 #include "sim/hardware/arcos/transport.hpp"
-#include "tests/hardware/arcos_test_robot.hpp"
+#include "tests/hardware/served_ramp.hpp"
 #include "tests/support/command.hpp"
 #include "tests/support/process.hpp"
 #include "tests/support/temp_dir.hpp"
@@ -38,39 +38,7 @@ using tracklab::test::wait_until;
 namespace tracklab::arcos {
 namespace {
 
-// The server paced at 1x on its own thread, logging into a list.
-struct ServedRamp {
-  testing::RampRobot robot;
-  std::mutex m;
-  std::vector<std::string> log;
-  Server server{robot, [this] {
-                  ServerOptions o;
-                  o.log = [this](const std::string& s) {
-                    std::lock_guard l(m);
-                    log.push_back(s);
-                  };
-                  return o;
-                }()};
-  int port = server.listen_tcp(0, "127.0.0.1", 0);
-  std::atomic<bool> quit{false};
-  std::thread th{[this] { server.run(quit); }};
-  ~ServedRamp() {
-    quit = true;
-    th.join();
-  }
-  bool logged(const std::string& s) {
-    std::lock_guard l(m);
-    for (const auto& line : log)
-      if (line.find(s) != std::string::npos) return true;
-    return false;
-  }
-  std::string all() {
-    std::lock_guard l(m);
-    std::string out;
-    for (const auto& line : log) out += line + "\n";
-    return out;
-  }
-};
+using testing::ServedRamp;
 
 class Signals : public ::testing::TestWithParam<int> {};
 

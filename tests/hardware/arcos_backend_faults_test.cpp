@@ -283,9 +283,13 @@ TEST(ArcosBackendHandshake, TheOldP3dxSubclassScalesPositions) {
   EXPECT_EQ(b.name(), "arcos:old(Pioneer/p3dx)");
   // Every SIP moves x by 10 units. activate() drops the SIP that came with CONFIG (motors off),
   // skips the two after ENABLE and SETO and takes the fourth as the origin's report (x = 40
-  // units, counted from 0 since SETO); each advance takes one more: 90 units after five.
+  // units, counted from 0 since SETO); each advance takes one more, and any this robot (which
+  // answers every packet with a SIP) had already sent is taken as newer: 90 units after five,
+  // plus 10 per report taken so.
+  const auto before = b.stats();
   for (int k = 0; k < 5; ++k) b.advance(0.1);
-  EXPECT_NEAR(b.read().odom.x, 90 * 0.485e-3, 1e-12);
+  const double newer = static_cast<double>(b.stats().stale_reports - before.stale_reports);
+  EXPECT_NEAR(b.read().odom.x, (90 + 10 * newer) * 0.485e-3, 1e-12);
 }
 
 // No CONFIG reply: conservative limits (0.5 m/s, 50 deg/s), said on the log, and commands are
@@ -380,15 +384,17 @@ TEST(ArcosBackendReports, JunkBetweenReportsIsCountedAndIgnored) {
   const auto before = b.stats();
   for (int k = 0; k < 5; ++k) b.advance(0.1);
   const auto after = b.stats();
-  // One good SIP per advance, each behind one group of junk: five of each kind, exactly.
-  EXPECT_EQ(after.reports - before.reports, 5u);
-  EXPECT_EQ(after.other_packets - before.other_packets, 5u);
-  EXPECT_EQ(after.bad_reports - before.bad_reports, 5u);
-  EXPECT_EQ(after.rx.bad_checksum - before.rx.bad_checksum, 5u);
-  EXPECT_NEAR(b.read().t, 0.5, 1e-12);
+  // One good SIP per advance, each behind one group of junk, plus any this robot (one SIP for
+  // every packet) had already sent, taken as newer: as many of each kind, exactly.
+  const std::uint64_t n = 5 + (after.stale_reports - before.stale_reports);
+  EXPECT_EQ(after.reports - before.reports, n);
+  EXPECT_EQ(after.other_packets - before.other_packets, n);
+  EXPECT_EQ(after.bad_reports - before.bad_reports, n);
+  EXPECT_EQ(after.rx.bad_checksum - before.rx.bad_checksum, n);
+  EXPECT_NEAR(b.read().t, 0.1 * static_cast<double>(n), 1e-12);
   // 10 mm per good SIP: the origin at activate()'s fourth (40 mm: the one with CONFIG dropped,
-  // two skipped), 90 mm five SIPs later; the flipped SIP's x of 20 m never counted.
-  EXPECT_NEAR(b.read().odom.x, 0.090, 1e-12);
+  // two skipped), 10 mm more per SIP taken since; the flipped SIP's x of 20 m never counted.
+  EXPECT_NEAR(b.read().odom.x, 0.040 + 0.010 * static_cast<double>(n), 1e-12);
 }
 
 // The robot hangs up mid-run. The next command finds the link dead: an error saying so, and
