@@ -634,8 +634,7 @@ Scenario load_scenario(const fs::path& file, const std::vector<std::string>& ove
 }
 
 std::string to_yaml(const Scenario& s) {
-  // Built as a node tree in the table's order (yaml-cpp keeps a map's insertion order), then the
-  // open-ended keys appended to their sections.
+  // Built as a node tree in the table's order (yaml-cpp keeps a map's insertion order).
   YAML::Node root(YAML::NodeType::Map);
   auto section = [&](const std::vector<std::string>& parts) {
     YAML::Node node = root;
@@ -655,39 +654,35 @@ std::string to_yaml(const Scenario& s) {
   for (const Key& k : scenario_keys()) {
     if (k.shown && !k.shown(s)) continue;
     put(k.path, k.write(s));
-    // Profile overrides nested as they are spelt (motor:, firmware:, models: linear:), after the
-    // robot's own keys.
-    if (k.path == "robot.payload.z")
-      for (const auto& [path, value] : s.robot.profile_overrides)
-        put("robot." + path, format_number(value));
-    if (k.path == "world.map_post_size" || (k.path == "world.floor_friction" && !has_map(s)))
-      if (!s.world.obstacles.empty()) {
-        YAML::Node list(YAML::NodeType::Sequence);
-        for (const Obstacle& o : s.world.obstacles) {
-          const bool box = o.shape == Obstacle::Shape::Box;
-          YAML::Node item(YAML::NodeType::Map);
-          item.SetStyle(YAML::EmitterStyle::Flow);
-          item["shape"] = box ? "box" : "cylinder";
-          item["x"] = format_number(o.x);
-          item["y"] = format_number(o.y);
-          if (box) {
-            item["yaw"] = format_number(o.yaw);
-            item["length"] = format_number(o.length);
-            item["width"] = format_number(o.width);
-          } else {
-            item["radius"] = format_number(o.radius);
-          }
-          item["height"] = format_number(o.height);
-          list.push_back(item);
-        }
-        section({"world"})["obstacles"] = list;
-      }
-    if (k.path == "trajectory.name")
-      for (const auto& [name, value] : s.trajectory.params)
-        section({"trajectory"})[name] = format_number(value);
-    if (k.path == "controller.horizon")
-      for (const auto& [name, value] : s.controller.params) section({"controller"})[name] = value;
   }
+  // The open-ended keys go last in the sections the table opened (a map keeps its insertion
+  // order): profile overrides nested as they are spelt (motor:, firmware:, models: linear:).
+  for (const auto& [path, value] : s.robot.profile_overrides)
+    put("robot." + path, format_number(value));
+  if (!s.world.obstacles.empty()) {
+    YAML::Node list(YAML::NodeType::Sequence);
+    for (const Obstacle& o : s.world.obstacles) {
+      const bool box = o.shape == Obstacle::Shape::Box;
+      YAML::Node item(YAML::NodeType::Map);
+      item.SetStyle(YAML::EmitterStyle::Flow);
+      item["shape"] = box ? "box" : "cylinder";
+      item["x"] = format_number(o.x);
+      item["y"] = format_number(o.y);
+      if (box) {
+        item["yaw"] = format_number(o.yaw);
+        item["length"] = format_number(o.length);
+        item["width"] = format_number(o.width);
+      } else {
+        item["radius"] = format_number(o.radius);
+      }
+      item["height"] = format_number(o.height);
+      list.push_back(item);
+    }
+    section({"world"})["obstacles"] = list;
+  }
+  for (const auto& [name, value] : s.trajectory.params)
+    section({"trajectory"})[name] = format_number(value);
+  for (const auto& [name, value] : s.controller.params) section({"controller"})[name] = value;
   YAML::Emitter out;
   out << YAML::Comment("tracklab scenario, fully resolved: load it with --config to replay");
   out << root;

@@ -59,8 +59,8 @@ struct Reader {
 
 class AliasBomb : public ::testing::TestWithParam<Reader> {};
 
-// Every file the command reads goes through the one loader: refused at once, naming the file.
-// Before, each of these ran for many minutes and ignored SIGINT (the test's 60 s limit).
+// Every file the command reads goes through the one loader: refused at once, naming the file,
+// well inside the test's 60 s limit (a reader walking the expanded aliases takes many minutes).
 TEST_P(AliasBomb, IsRefusedNamingTheFile) {
   const TempDir tmp("tracklab_reliab_yaml");
   const fs::path bomb = tmp / "bomb.yaml";
@@ -185,8 +185,8 @@ std::vector<std::string> rows(const fs::path& csv) {
 }
 
 // A sweep over the faulty plugin's modes: the well-behaved run is complete, and each run that
-// kills its process (a segfault, _exit(0), abort) is that run's failed row, naming what happened.
-// Before, the first of them ended the whole sweep (rc 139, or rc 0 with no runs.csv).
+// kills its process (a segfault, _exit(0), abort) is that run's failed row, naming what happened,
+// and the sweep goes on to write runs.csv.
 class CrashingRuns : public ::testing::Test {
  protected:
   Result sweep(const std::string& modes, const std::string& more, const fs::path& out) {
@@ -292,7 +292,7 @@ TEST_F(ResumeFingerprint, AnUntouchedCutResumesToTheSameRows) {
   EXPECT_EQ(tracklab::test::slurp(out_ / "runs.csv"), whole);
 }
 
-// Run 2's row relabelled as run 1 (missing): its fingerprint is run 2's. Before, it was taken.
+// Run 2's row relabelled as run 1 (missing): its fingerprint is run 2's, so it is refused.
 TEST_F(ResumeFingerprint, ARelabelledRowIsRefusedBeforeAnythingRuns) {
   cut({lines_[0], with_index(lines_[3], 0), lines_[3]});
   const std::string before = tracklab::test::slurp(out_ / "runs.csv.partial");
@@ -336,8 +336,7 @@ std::optional<Result> on_small_disk(const fs::path& disk, const std::string& siz
 }
 
 // log.csv cannot be written: the run still says how it went (its metrics), exits non-zero, and
-// keeps the temporary with the rows that reached the disk, naming it. Before, the temporary was
-// deleted and no metrics were printed.
+// keeps the temporary with the rows that reached the disk, naming it, rather than deleting it.
 TEST(CliReliability, DiskFullDuringARunKeepsTheLogTemporaryAndPrintsTheMetrics) {
   const TempDir tmp("tracklab_reliab_disk");
   const auto r = on_small_disk(
@@ -589,8 +588,8 @@ INSTANTIATE_TEST_SUITE_P(Commands, ExitFromTheController,
 
 // serve --lockstep --robots 2: a client on robot 0 turns lockstep (STEP 0), opens, then only
 // PULSEs, holding the world. It is let go after --lockstep-hold (0.3 s), so `run --backend arcos`
-// on robot 1, whose report deadline is 0.5 s, completes. Before, the hold lasted until the
-// holder left, and the run failed with "no motor report for 500 ms".
+// on robot 1, whose report deadline is 0.5 s, completes rather than failing with "no motor
+// report for 500 ms".
 TEST(CliReliability, ALockstepClientThatNeverStepsIsLetGoAndTheOtherRobotRuns) {
   namespace arcos = tracklab::arcos;
   const TempDir tmp("tracklab_reliab_hold");

@@ -672,7 +672,7 @@ TEST(ArcosLockstep, AHoldIsBoundedAndTheWaitingClientKeepsItsRobot) {
 // A loop that comes back late (a slow controller) acts on the newest report, not the oldest one
 // waiting: away 0.55 s at the server's 1x pace and 0.1 s report cycle, about five reports have
 // come meanwhile; advance(0.1) takes them all, and the robot's clock in read() has moved on by
-// them. Before, it took one, and the loop acted on a report 0.4 s old.
+// them, rather than acting on one 0.4 s old.
 TEST(ArcosBackendLag, ALateLoopActsOnTheNewestReportAndCountsTheSkipped) {
   testing::RampRobot robot;
   ServerOptions o;
